@@ -1,0 +1,1 @@
+# Owned by the shapes work (issue 3); replaced when that lands.

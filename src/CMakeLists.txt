@@ -1,0 +1,9 @@
+# Header-only pieces every library shares (error types).
+add_library(seedsim_common INTERFACE)
+target_include_directories(seedsim_common INTERFACE ${PROJECT_SOURCE_DIR}/src)
+
+foreach(_sub io engine calibration)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${_sub}/CMakeLists.txt)
+    add_subdirectory(${_sub})
+  endif()
+endforeach()
