@@ -12,6 +12,8 @@ endif()
 option(SEEDSIM_WERROR "Treat warnings in seedsim's own code as errors" OFF)
 option(SEEDSIM_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(SEEDSIM_BUILD_TESTS "Build the test suite" ON)
+# Developer aid: sub-directories of src/ and tests/ to leave out (e.g. "calibration;shapes").
+set(SEEDSIM_SKIP "" CACHE STRING "src/ and tests/ sub-directories to skip")
 
 # ---- Dependencies: Debian packages only ------------------------------------------------------
 # Bullet: the double-precision build. find_package reads BulletConfig-float64.cmake, then the
@@ -65,7 +67,9 @@ target_compile_definitions(seedsim_options INTERFACE
   SEEDSIM_VERSION="${PROJECT_VERSION}" SEEDSIM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 add_subdirectory(callbacks)
-add_subdirectory(shapes)
+if(NOT "shapes" IN_LIST SEEDSIM_SKIP)
+  add_subdirectory(shapes)
+endif()
 add_subdirectory(src)
 add_subdirectory(scenarios)
 if(SEEDSIM_BUILD_TESTS)

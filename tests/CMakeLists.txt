@@ -15,7 +15,7 @@ function(seedsim_add_test name)
 endfunction()
 
 foreach(_sub unit physics io shapes calibration scenario)
-  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${_sub}/CMakeLists.txt)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${_sub}/CMakeLists.txt AND NOT _sub IN_LIST SEEDSIM_SKIP)
     add_subdirectory(${_sub})
   endif()
 endforeach()
