@@ -1,0 +1,112 @@
+#include "laws/contact_law.h"
+
+#include <cmath>
+
+namespace seedsim::law {
+
+PairLaw make_pair_law(const Interaction& p, const Material& a, const Material& b) {
+  PairLaw law;
+  law.p = p;
+  law.e_star = effective_youngs_modulus(a, b);
+  law.g_star = effective_shear_modulus(a, b);
+  law.beta = damping_beta(p.restitution);
+  return law;
+}
+
+ContactResult evaluate_contact(const PairLaw& law, const ContactGeometry& g, ContactHistory& h) {
+  ContactResult r;
+  const Interaction& p = law.p;
+  const double delta = g.overlap;
+  const bool first_step = h.steps == 0;
+  const double d_prev = h.delta_prev;  // 0 for a new contact
+
+  // 1. normal spring
+  NormalResult nr;
+  double slope_exponent = 1.5;
+  double f_at_touch = 0.0;
+  if (p.normal == NormalModel::eepa) {
+    const EepaConstants c = eepa_constants(p, law.e_star, g.radius_eff);
+    nr = eepa_normal(c, delta, h);
+    slope_exponent = c.n;
+    f_at_touch = c.f0;
+  } else {
+    nr = hertz_normal(law.e_star, g.radius_eff, delta);
+    h.delta_prev = delta;
+    h.delta_max = std::max(h.delta_max, delta);
+  }
+  // Work on the spring by the trapezoid rule over this step's overlap change; a new contact
+  // starts from the force at first touch (f0 for EEPA, 0 for Hertz) at zero overlap.
+  const double f_prev = first_step ? f_at_touch : h.f_hys_prev;
+  const double work = 0.5 * (f_prev + nr.f_spring) * (delta - d_prev);
+  r.energy.hysteresis = work - (nr.stored - (first_step ? 0.0 : h.normal_stored_prev));
+
+  // 2. normal damping
+  const Vec3& n = g.normal;
+  const double v_n = g.velocity.dot(n);
+  const double c_n = damping_coefficient(law.beta, g.mass_eff, nr.k_tangent, slope_exponent);
+  const double f_damp = c_n * v_n;
+  r.energy.normal_damping = f_damp * v_n * g.dt;
+  r.f_spring = nr.f_spring;
+  r.normal_force = nr.f_spring + f_damp;
+  r.k_tangent = nr.k_tangent;
+  r.branch = nr.branch;
+  // Force on i: repulsive pushes i away from j, i.e. along -n. Tensile (negative) forces from
+  // damping or adhesion are kept: clipping them raises e_out above e_in (validation.md 2.3).
+  r.normal_force_vec = -r.normal_force * n;
+
+  // 3.-4. tangential
+  double k_t;
+  if (p.normal == NormalModel::eepa && slope_exponent == 1.0) {
+    k_t = p.tangential_multiplier * eepa_constants(p, law.e_star, g.radius_eff).k1;
+  } else {
+    const double mult = p.normal == NormalModel::eepa ? p.tangential_multiplier : 1.0;
+    k_t = mult * 8.0 * law.g_star * std::sqrt(g.radius_eff * delta);  // S_t, eepa.md 3 and 5
+  }
+  const double c_t = damping_coefficient(law.beta, g.mass_eff, k_t, slope_exponent);
+  const double limit = p.static_friction * nr.limit_force;
+  const TangentialResult tr = tangential_step(p.tangential_spring, k_t, c_t, limit, g,
+                                              h.tangential_spring);
+  r.sliding = tr.sliding;
+  r.energy.sliding = tr.dissipated_sliding;
+  r.energy.tangential_damping = tr.dissipated_damping;
+  r.force = r.normal_force_vec + tr.force;
+
+  // 5. rolling: the paper's eq. 11 uses |f_hys|, the spring force.
+  if (p.rolling_friction > 0.0) {
+    RollingResult rr;
+    if (p.rolling == RollingModel::constant_torque) {
+      rr = rolling_constant_torque(p.rolling_friction, nr.f_spring, g);
+    } else if (p.rolling == RollingModel::epsd) {
+      rr = rolling_epsd(p.rolling_friction, p.rolling_damping_ratio, nr.k_tangent, nr.f_spring,
+                        g, h.rolling_spring);
+    }
+    r.torque_i = rr.torque_i;
+    r.torque_j = rr.torque_j;
+    r.energy.rolling = rr.dissipated;
+    r.stored_rolling = rr.stored;
+  }
+
+  // 6. bookkeeping for the next step
+  r.stored_normal = nr.stored;
+  r.stored_tangential = tr.stored;
+  h.f_hys_prev = nr.f_spring;
+  h.normal_stored_prev = nr.stored;
+  h.tangential_stored = tr.stored;
+  h.rolling_stored = r.stored_rolling;
+  h.branch = nr.branch;
+  ++h.steps;
+  return r;
+}
+
+EnergyStep finish_contact(const PairLaw& law, const ContactHistory& h) {
+  EnergyStep e;
+  if (h.steps == 0) return e;
+  const double f_at_zero = law.p.normal == NormalModel::eepa ? law.p.pull_off_force : 0.0;
+  const double work = 0.5 * (h.f_hys_prev + f_at_zero) * (0.0 - h.delta_prev);
+  e.hysteresis = work + h.normal_stored_prev;
+  e.sliding = h.tangential_stored;
+  e.rolling = h.rolling_stored;
+  return e;
+}
+
+}  // namespace seedsim::law

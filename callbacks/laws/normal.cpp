@@ -1,0 +1,109 @@
+#include "laws/normal.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+
+namespace seedsim::law {
+
+NormalResult hertz_normal(double e_star, double r_star, double delta) {
+  NormalResult r;
+  if (!(delta > 0.0)) return r;
+  const double k = (4.0 / 3.0) * e_star * std::sqrt(r_star);
+  const double s = std::sqrt(delta);
+  r.f_spring = k * delta * s;
+  r.k_tangent = 2.0 * e_star * std::sqrt(r_star * delta);
+  r.stored = 0.4 * k * delta * delta * s;  // integral of k d^1.5 from 0 to delta
+  r.limit_force = r.f_spring;
+  r.branch = Branch::hertz;
+  return r;
+}
+
+EepaConstants eepa_constants(const Interaction& p, double e_star, double r_star) {
+  EepaConstants c;
+  c.n = p.slope_exponent;
+  c.chi = p.tensile_exponent;
+  c.f0 = p.pull_off_force;
+  c.lambda_p = p.plasticity_ratio;
+  c.surface_energy = p.surface_energy;
+  c.k_adh_direct = p.k_adh_direct;
+  c.r_star = r_star;
+  c.k1 = p.k1_direct > 0.0 ? p.k1_direct
+                           : (4.0 / 3.0) * e_star * std::pow(r_star, 2.0 - p.slope_exponent);
+  c.k2 = c.k1 / (1.0 - p.plasticity_ratio);  // eepa.md 4.3
+  return c;
+}
+
+double eepa_adhesive_stiffness(const EepaConstants& c, double delta_p) {
+  if (c.k_adh_direct > 0.0) return c.k_adh_direct;
+  if (!(delta_p > 0.0) || c.surface_energy <= 0.0) return 0.0;  // guard the 0/0 (4.5 step 6)
+  const double a = std::sqrt(2.0 * c.r_star * delta_p);
+  double f_a = 1.5 * std::numbers::pi * c.surface_energy * a;
+  const double dpn = std::pow(delta_p, c.n);
+  double delta_min;
+  if (f_a > 0.5 * c.k2 * dpn) {
+    f_a = 0.5 * c.k2 * dpn;
+    delta_min = std::pow(0.5, 1.0 / c.n) * delta_p;
+  } else {
+    delta_min = std::pow(dpn - f_a / c.k2, 1.0 / c.n);
+  }
+  return f_a / std::pow(delta_min, c.chi);
+}
+
+double eepa_stored_energy(const EepaConstants& c, double delta, double delta_p) {
+  double e = c.f0 * delta;
+  if (delta > delta_p) {
+    const double n1 = c.n + 1.0;
+    e += c.k2 * ((std::pow(delta, n1) - std::pow(delta_p, n1)) / n1 -
+                 std::pow(delta_p, c.n) * (delta - delta_p));
+  }
+  return e;
+}
+
+NormalResult eepa_normal(const EepaConstants& c, double delta, ContactHistory& h) {
+  NormalResult r;
+  if (!(delta > 0.0)) return r;
+  const double dn = std::pow(delta, c.n);
+  const double dx = std::pow(delta, c.chi);
+  const double dpn = std::pow(h.delta_p, c.n);
+  const double fu = c.k2 * (dn - dpn);
+  const double k1dn = c.k1 * dn;
+  const double dnm1 = std::pow(delta, c.n - 1.0);
+  // Virgin-branch test with a relative tolerance: on that branch fu == k1 dn analytically and
+  // round-off would otherwise flip the reported branch every step (eepa.md 4.9).
+  if (fu >= k1dn * (1.0 - 1e-12)) {
+    r.branch = Branch::loading;
+    r.f_spring = c.f0 + k1dn;
+    h.delta_max = std::max(h.delta_max, delta);
+    h.delta_p = std::pow(c.lambda_p, 1.0 / c.n) * delta;  // delta_p = lambda_p^(1/n) delta_max
+    h.k_adh = eepa_adhesive_stiffness(c, h.delta_p);
+    r.k_tangent = c.n * c.k1 * dnm1;
+  } else if (fu > -h.k_adh * dx) {
+    r.branch = Branch::unloading;
+    r.f_spring = c.f0 + fu;
+    r.k_tangent = c.n * c.k2 * dnm1;
+  } else {
+    r.branch = Branch::adhesive;
+    if (delta > h.delta_prev) {
+      // Reloading from the adhesive branch: a new k2 line through the current point. k_adh
+      // stays frozen so the force does not jump (eepa.md 4.6 [Rec]).
+      h.delta_p = std::pow(dn + (h.k_adh / c.k2) * dx, 1.0 / c.n);
+    }
+    r.f_spring = c.f0 - h.k_adh * dx;
+    const double k_adh_slope = c.chi > 0.0 ? c.chi * h.k_adh * std::pow(delta, c.chi - 1.0) : 0.0;
+    r.k_tangent = std::clamp(k_adh_slope, 0.0, c.n * c.k2 * dnm1);
+  }
+  h.delta_prev = delta;
+  r.stored = eepa_stored_energy(c, delta, h.delta_p);
+  r.limit_force =
+      r.branch == Branch::adhesive ? 0.0 : std::abs(r.f_spring + h.k_adh * dx - c.f0);
+  return r;
+}
+
+double damping_coefficient(double beta, double mass_eff, double k_tangent, double slope_exponent) {
+  if (!(k_tangent > 0.0) || beta == 0.0) return 0.0;
+  const double prefactor = slope_exponent == 1.0 ? 2.0 : 2.0 * std::sqrt(5.0 / 6.0);
+  return -prefactor * beta * std::sqrt(mass_eff * k_tangent);
+}
+
+}  // namespace seedsim::law

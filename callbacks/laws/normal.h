@@ -1,0 +1,66 @@
+#pragma once
+// Normal contact laws: Hertz-Mindlin (EDEM, no slip) and EEPA (Thakur et al. 2014; Morrissey
+// 2013). Pure functions of the parameters, the overlap and the contact's history.
+// Sign convention (eepa.md 9.2): overlap delta > 0, force > 0 repulsive, f0 <= 0 attractive.
+#include "laws/history.h"
+#include "laws/parameters.h"
+
+namespace seedsim::law {
+
+struct NormalResult {
+  double f_spring = 0.0;     ///< elastic/hysteretic normal force, damping excluded (unit: N)
+  double k_tangent = 0.0;    ///< tangent stiffness dF/d(delta) of the active branch (unit: N/m)
+  double stored = 0.0;       ///< recoverable elastic energy of the spring now (unit: J)
+  /// The normal force the Coulomb and rolling limits use (unit: N, >= 0). Hertz: f_spring.
+  /// EEPA: |f_hys + k_adh delta^chi - f0| off the adhesive branch and 0 on it (Thakur 2014
+  /// eq. 13, the paper's eq. 10): adhesion raises the friction a contact can carry.
+  double limit_force = 0.0;
+  Branch branch = Branch::none;
+};
+
+/// F = (4/3) E* sqrt(R*) delta^(3/2); S_n = 2 E* sqrt(R* delta) (eepa.md 3).
+NormalResult hertz_normal(double e_star, double r_star, double delta);
+
+/// EEPA constants of one contact (they depend on R* and so on the pair of spheres).
+struct EepaConstants {
+  double k1 = 0.0;        ///< virgin loading stiffness (unit: N/m^n)
+  double k2 = 0.0;        ///< unloading/reloading stiffness k1 / (1 - lambda_p) (unit: N/m^n)
+  double n = 1.5;         ///< slope exponent
+  double chi = 1.5;       ///< tensile exponent
+  double f0 = 0.0;        ///< constant pull-off force, signed (unit: N)
+  double lambda_p = 0.0;  ///< contact plasticity ratio
+  double surface_energy = 0.0;  ///< Delta gamma (unit: J/m^2)
+  double k_adh_direct = 0.0;    ///< > 0: fixed adhesive stiffness (unit: N/m^chi)
+  double r_star = 0.0;          ///< R* (unit: m)
+};
+
+/// k1 = (4/3) E* R*^(2 - n): exact Hertz at n = 3/2 and dimensionally consistent for any n
+/// (eepa.md 4.2 [Rec]); for n != 3/2 it is a calibration constant. k1_direct overrides it.
+EepaConstants eepa_constants(const Interaction& p, double e_star, double r_star);
+
+/// Adhesive stiffness from the surface energy at plastic overlap delta_p (eepa.md 4.5):
+/// contact radius a = sqrt(2 R* delta_p) (geometric, also valid against walls), adhesion
+/// F_a = (3/2) pi Delta-gamma a, delta_min from the k2 line, k_adh = F_a / delta_min^chi. The
+/// cap F_a <= k2 delta_p^n / 2 with delta_min = 2^(-1/n) delta_p keeps delta_min > 0; it is
+/// active for every small delta_p, so it decides the adhesion of lightly loaded contacts.
+double eepa_adhesive_stiffness(const EepaConstants& c, double delta_p);
+
+/// The three-branch hysteretic force (Thakur 2014 eq. 2; the paper's eq. 2) with the history
+/// rules of eepa.md 4.9: delta_p = lambda_p^(1/n) delta_max on the virgin branch; reloading
+/// from the adhesive branch follows a new k2 line through the current point; k_adh is frozen
+/// except on the virgin branch, so the force stays continuous through every switch (4.6 [Rec]).
+NormalResult eepa_normal(const EepaConstants& c, double delta, ContactHistory& h);
+
+/// The EEPA stored energy on the current k2 line plus the f0 potential (unit: J):
+/// k2 [(d^(n+1) - dp^(n+1))/(n+1) - dp^n (d - dp)] + f0 d for d > dp, else f0 d.
+double eepa_stored_energy(const EepaConstants& c, double delta, double delta_p);
+
+/// Normal viscous damping coefficient c_n >= 0 (unit: N s/m); the damping force is c_n * v_n
+/// with v_n > 0 approaching. c_n = -p beta sqrt(m* k_tangent) with p = 2 sqrt(5/6) (EDEM's
+/// Hertz-Mindlin; it makes e_out = e_in exactly for n = 3/2, Tsuji et al. 1992) and p = 2 for
+/// a linear spring (n = 1, exact for the linear spring-dashpot, Thakur 2014 eq. 4). Using the
+/// tangent stiffness of the active branch (eepa.md 4.8 [Rec]) makes EEPA with lambda_p = 0 and
+/// no adhesion collapse exactly onto Hertz-Mindlin, damping included.
+double damping_coefficient(double beta, double mass_eff, double k_tangent, double slope_exponent);
+
+}  // namespace seedsim::law

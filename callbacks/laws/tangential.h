@@ -1,0 +1,48 @@
+#pragma once
+// Tangential spring with a Coulomb limit and viscous damping (EDEM Hertz-Mindlin; Thakur et al.
+// 2014 eq. 9-13 for EEPA), and the two rolling-resistance models of EDEM.
+#include "laws/geometry.h"
+#include "laws/parameters.h"
+
+namespace seedsim::law {
+
+/// Rotate a spring vector onto the tangent plane of `normal`, keeping its length (a rigid
+/// rotation of the contact frame must not change the stored force).
+Vec3 rotate_onto_plane(const Vec3& spring, const Vec3& normal);
+
+struct TangentialResult {
+  Vec3 force{0, 0, 0};         ///< on body i (unit: N)
+  bool sliding = false;
+  double stored = 0.0;         ///< spring energy |F_s|^2 / (2 k_t) (unit: J)
+  double dissipated_sliding = 0.0;  ///< limit * slip length this step (unit: J)
+  double dissipated_damping = 0.0;  ///< -F_d . v_t dt (unit: J)
+};
+
+/// One step of the tangential spring. `spring` is the history slot: a displacement (m) in the
+/// total form, a force (N) in the incremental form. k_t in N/m, c_t in N s/m, limit in N.
+/// While sliding no tangential damping acts (the force sits on the Coulomb limit); otherwise
+/// spring plus damping is clipped to the limit. After a slip only the elastic part is kept.
+TangentialResult tangential_step(TangentialSpring form, double k_t, double c_t, double limit,
+                                 const ContactGeometry& g, Vec3& spring);
+
+struct RollingResult {
+  Vec3 torque_i{0, 0, 0};  ///< on body i (unit: N m)
+  Vec3 torque_j{0, 0, 0};  ///< on body j (unit: N m)
+  double stored = 0.0;     ///< Type C spring energy (unit: J)
+  double dissipated = 0.0; ///< this step (unit: J)
+};
+
+/// EDEM "standard" rolling friction, constant directional torque (Sakaguchi 1993; the paper's
+/// eq. 11): tau_i = -mu_r F_n R_i omega_i/|omega_i| with each body's own angular velocity and
+/// arm. The torque is clipped so it cannot reverse omega_i within one step on its own
+/// (|tau_i| <= I_i |omega_i| / dt with I_i the body's inertia about the contact point): without
+/// the clip a body at rest chatters about omega = 0 (eepa.md 6.1, 9.12).
+RollingResult rolling_constant_torque(double mu_r, double normal_force, const ContactGeometry& g);
+
+/// EDEM "Type C" elastic-plastic spring-dashpot (Ai et al. 2011 model C): k_r = 2.25 k_n mu_r^2
+/// R*^2 with k_n the tangent normal stiffness of the active branch, limit mu_r R* F_n, damping
+/// eta_r 2 sqrt(I_r k_r) switched off while the spring sits on its limit (Ai's f = 0).
+RollingResult rolling_epsd(double mu_r, double eta_r, double k_normal, double normal_force,
+                           const ContactGeometry& g, Vec3& spring);
+
+}  // namespace seedsim::law
