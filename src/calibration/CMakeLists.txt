@@ -1,0 +1,17 @@
+# Design of experiments and response-surface statistics (issue 5, statistics half).
+add_library(seedsim_calibration STATIC
+  design.cpp
+  design_csv.cpp
+  model.cpp
+  stats.cpp)
+target_include_directories(seedsim_calibration PUBLIC ${PROJECT_SOURCE_DIR}/src)
+target_link_libraries(seedsim_calibration
+  PUBLIC seedsim_common Eigen3::Eigen nlohmann_json::nlohmann_json
+  PRIVATE seedsim_options Boost::headers NLopt::nlopt PkgConfig::CAIRO)
+# GCC 12 reports a false -Wrestrict inside libstdc++'s operator+ on strings at -O2 (GCC bug
+# 105329, fixed in GCC 13), which -Werror turns into a failed build of correct code.
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
+  target_compile_options(seedsim_calibration PRIVATE -Wno-restrict)
+endif()
+
+
