@@ -1,0 +1,520 @@
+#include "bullet_glue.h"
+
+#include <btBulletCollisionCommon.h>
+#include <btBulletDynamicsCommon.h>
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <numbers>
+#include <vector>
+
+#include "engine/world.h"
+
+namespace seedsim {
+
+namespace {
+
+constexpr int kBodyGroup = 1;
+constexpr int kWallGroup = 2;
+constexpr int kKindBody = 0;
+constexpr int kKindWall = 1;
+constexpr int kCylinderSegments = 96;
+
+btVector3 bt(const Vec3& v) { return btVector3(v.x(), v.y(), v.z()); }
+Vec3 ei(const btVector3& v) { return Vec3(v.x(), v.y(), v.z()); }
+btQuaternion bt(const Quat& q) { return btQuaternion(q.x(), q.y(), q.z(), q.w()); }
+Quat ei(const btQuaternion& q) { return Quat(q.w(), q.x(), q.y(), q.z()); }
+btTransform bt(const Vec3& x, const Quat& q) { return btTransform(bt(q), bt(x)); }
+
+/// Pose-following motion state for kinematic objects in Bullet mode.
+struct PoseMotionState : btMotionState {
+  btTransform pose;
+  void getWorldTransform(btTransform& t) const override { t = pose; }
+  void setWorldTransform(const btTransform& t) override { pose = t; }
+};
+
+struct DemDispatcher : btCollisionDispatcher {
+  DemDispatcher(btCollisionConfiguration* c, BulletBackend::Impl* i)
+      : btCollisionDispatcher(c), impl(i) {}
+  BulletBackend::Impl* impl;
+};
+
+}  // namespace
+
+struct BulletBackend::Impl {
+  World& world;
+  bool dem;
+  std::unique_ptr<btDefaultCollisionConfiguration> config;
+  std::unique_ptr<btCollisionDispatcher> dispatcher;
+  std::unique_ptr<btDbvtBroadphase> broadphase;
+  std::unique_ptr<btSequentialImpulseConstraintSolver> solver;
+  std::unique_ptr<btCollisionWorld> collision_world;  // a btDiscreteDynamicsWorld in bullet mode
+  std::map<double, std::unique_ptr<btSphereShape>> sphere_shapes;
+  std::vector<std::unique_ptr<btCollisionShape>> shapes;
+  std::vector<std::unique_ptr<btTriangleMesh>> meshes;
+  std::vector<std::unique_ptr<btCollisionObject>> body_objects;
+  std::vector<std::unique_ptr<btCollisionObject>> wall_objects;
+  std::vector<std::unique_ptr<PoseMotionState>> motion_states;
+  std::vector<PoseMotionState*> wall_states;  // bullet mode, kinematic walls
+  std::vector<PoseMotionState*> body_states;  // bullet mode, prescribed bodies
+  std::vector<std::vector<Vec3>> wall_mesh_vertices;  // mesh walls and cylinders (bullet mode)
+  double padding = 0.0;
+
+  Impl(World& w) : world(w), dem(w.config().mode == ContactMode::dem) {}
+
+  btSphereShape* sphere_shape(double r) {
+    auto& s = sphere_shapes[r];
+    if (!s) s = std::make_unique<btSphereShape>(r);
+    return s.get();
+  }
+
+  btCollisionShape* body_shape(std::size_t b) {
+    const std::size_t n = world.sphere_count(static_cast<int>(b));
+    const std::size_t s0 = world.first_sphere(static_cast<int>(b));
+    if (n == 1 && world.sphere_offset_[s0].norm() == 0.0) {
+      return sphere_shape(world.sphere_radius_[s0]);
+    }
+    auto compound = std::make_unique<btCompoundShape>(true, static_cast<int>(n));
+    for (std::size_t k = 0; k < n; ++k) {
+      btTransform t;
+      t.setIdentity();
+      t.setOrigin(bt(world.sphere_offset_[s0 + k]));
+      compound->addChildShape(t, sphere_shape(world.sphere_radius_[s0 + k]));
+    }
+    btCollisionShape* raw = compound.get();
+    shapes.push_back(std::move(compound));
+    return raw;
+  }
+
+  btCollisionShape* wall_shape(const WallDef& w) {
+    std::unique_ptr<btCollisionShape> s;
+    switch (w.kind) {
+      case WallKind::plane:
+        s = std::make_unique<btStaticPlaneShape>(btVector3(0, 0, 1), 0.0);
+        break;
+      case WallKind::box: {
+        auto box = std::make_unique<btBoxShape>(bt(w.half_extents));
+        box->setMargin(0.0);  // default 4 cm margin rounds a millimetre-scale box away
+        s = std::move(box);
+        break;
+      }
+      case WallKind::cylinder:
+      case WallKind::mesh: {
+        auto mesh = std::make_unique<btTriangleMesh>(true, false);
+        if (w.kind == WallKind::mesh) {
+          for (const auto& t : w.triangles) {
+            mesh->addTriangle(bt(w.vertices[t[0]]), bt(w.vertices[t[1]]), bt(w.vertices[t[2]]));
+          }
+        } else {
+          // Facets for Bullet only; DEM contacts use the exact shell. The polygon circumscribes
+          // the circle so that no outside contact is missed by the AABB.
+          const double rc = w.radius / std::cos(std::numbers::pi / kCylinderSegments);
+          for (int k = 0; k < kCylinderSegments; ++k) {
+            const double a0 = 2 * std::numbers::pi * k / kCylinderSegments;
+            const double a1 = 2 * std::numbers::pi * (k + 1) / kCylinderSegments;
+            const btVector3 p0(rc * std::cos(a0), rc * std::sin(a0), 0);
+            const btVector3 p1(rc * std::cos(a1), rc * std::sin(a1), 0);
+            const btVector3 h(0, 0, w.height);
+            mesh->addTriangle(p0, p1, p1 + h);
+            mesh->addTriangle(p0, p1 + h, p0 + h);
+          }
+        }
+        s = std::make_unique<btBvhTriangleMeshShape>(mesh.get(), true);
+        meshes.push_back(std::move(mesh));
+        break;
+      }
+    }
+    s->setMargin(0.0);
+    btCollisionShape* raw = s.get();
+    shapes.push_back(std::move(s));
+    return raw;
+  }
+
+  void build() {
+    double r_min = 1e300;
+    for (std::size_t s = 0; s < world.sphere_count(); ++s) r_min = std::min(r_min, world.sphere_radius(s));
+    if (world.sphere_count() == 0) r_min = 1e-3;
+    padding = world.config().broadphase_padding * r_min;
+    config = std::make_unique<btDefaultCollisionConfiguration>();
+    broadphase = std::make_unique<btDbvtBroadphase>();
+    set_globals();
+    if (dem) {
+      auto d = std::make_unique<DemDispatcher>(config.get(), this);
+      d->setNearCallback(&Impl::near_callback);
+      dispatcher = std::move(d);
+      collision_world = std::make_unique<btCollisionWorld>(dispatcher.get(), broadphase.get(),
+                                                           config.get());
+    } else {
+      dispatcher = std::make_unique<btCollisionDispatcher>(config.get());
+      solver = std::make_unique<btSequentialImpulseConstraintSolver>();
+      auto dw = std::make_unique<btDiscreteDynamicsWorld>(dispatcher.get(), broadphase.get(),
+                                                          solver.get(), config.get());
+      dw->setGravity(bt(world.config().gravity));
+      collision_world = std::move(dw);
+      gContactAddedCallback = &Impl::contact_added;
+    }
+    for (std::size_t b = 0; b < world.body_count(); ++b) add_body(b);
+    for (std::size_t w = 0; w < world.wall_count(); ++w) add_wall(w);
+  }
+
+  void set_globals() const {
+    // Process-wide Bullet globals, set before every use because two worlds may coexist.
+    gDbvtMargin = padding;
+    gContactBreakingThreshold = dem ? padding : 2.0 * padding;
+  }
+
+  void add_body(std::size_t b) {
+    btCollisionShape* shape = body_shape(b);
+    const btTransform t = bt(world.x_[b], world.q_[b]);
+    std::unique_ptr<btCollisionObject> obj;
+    if (dem) {
+      obj = std::make_unique<btCollisionObject>();
+      obj->setCollisionShape(shape);
+      obj->setWorldTransform(t);
+    } else {
+      const bool free = world.motion_[b] == BodyMotion::free;
+      const double m = free ? world.mass_[b] : 0.0;
+      btRigidBody::btRigidBodyConstructionInfo info(m, nullptr, shape,
+                                                    free ? bt(world.inertia_[b]) : btVector3(0, 0, 0));
+      info.m_startWorldTransform = t;
+      auto rb = std::make_unique<btRigidBody>(info);
+      rb->setLinearVelocity(bt(world.v_[b]));
+      rb->setAngularVelocity(bt(world.w_[b]));
+      rb->setActivationState(DISABLE_DEACTIVATION);
+      if (world.motion_[b] == BodyMotion::prescribed) {
+        auto ms = std::make_unique<PoseMotionState>();
+        ms->pose = t;
+        rb->setMotionState(ms.get());
+        rb->setCollisionFlags(rb->getCollisionFlags() | btCollisionObject::CF_KINEMATIC_OBJECT);
+        body_states.push_back(ms.get());
+        motion_states.push_back(std::move(ms));
+      } else {
+        body_states.push_back(nullptr);
+      }
+      rb->setCollisionFlags(rb->getCollisionFlags() |
+                            btCollisionObject::CF_CUSTOM_MATERIAL_CALLBACK);
+      obj = std::move(rb);
+    }
+    obj->setUserIndex(static_cast<int>(b));
+    obj->setUserIndex2(kKindBody);
+    obj->setUserPointer(this);
+    if (dem) {
+      collision_world->addCollisionObject(obj.get(), kBodyGroup, kBodyGroup | kWallGroup);
+    } else {
+      static_cast<btDiscreteDynamicsWorld*>(collision_world.get())
+          ->addRigidBody(static_cast<btRigidBody*>(obj.get()), kBodyGroup, kBodyGroup | kWallGroup);
+    }
+    body_objects.push_back(std::move(obj));
+  }
+
+  void add_wall(std::size_t w) {
+    const WallDef& def = world.walls_[w];
+    btCollisionShape* shape = wall_shape(def);
+    const Pose pose = world.wall_pose(static_cast<int>(w));
+    const btTransform t = bt(pose.position, pose.orientation);
+    std::unique_ptr<btCollisionObject> obj;
+    const bool moving = !def.motion.empty();
+    if (dem) {
+      obj = std::make_unique<btCollisionObject>();
+      obj->setCollisionShape(shape);
+      obj->setWorldTransform(t);
+      obj->setCollisionFlags(moving ? btCollisionObject::CF_KINEMATIC_OBJECT
+                                    : btCollisionObject::CF_STATIC_OBJECT);
+      wall_states.push_back(nullptr);
+    } else {
+      btRigidBody::btRigidBodyConstructionInfo info(0.0, nullptr, shape);
+      info.m_startWorldTransform = t;
+      auto rb = std::make_unique<btRigidBody>(info);
+      if (moving) {
+        auto ms = std::make_unique<PoseMotionState>();
+        ms->pose = t;
+        rb->setMotionState(ms.get());
+        rb->setCollisionFlags(rb->getCollisionFlags() | btCollisionObject::CF_KINEMATIC_OBJECT);
+        rb->setActivationState(DISABLE_DEACTIVATION);
+        wall_states.push_back(ms.get());
+        motion_states.push_back(std::move(ms));
+      } else {
+        wall_states.push_back(nullptr);
+      }
+      rb->setCollisionFlags(rb->getCollisionFlags() |
+                            btCollisionObject::CF_CUSTOM_MATERIAL_CALLBACK);
+      obj = std::move(rb);
+    }
+    obj->setUserIndex(static_cast<int>(w));
+    obj->setUserIndex2(kKindWall);
+    obj->setUserPointer(this);
+    if (dem) {
+      collision_world->addCollisionObject(obj.get(), kWallGroup, kBodyGroup);
+    } else {
+      static_cast<btDiscreteDynamicsWorld*>(collision_world.get())
+          ->addRigidBody(static_cast<btRigidBody*>(obj.get()), kWallGroup, kBodyGroup);
+    }
+    wall_objects.push_back(std::move(obj));
+  }
+
+  // ---- DEM mode: the near callback ---------------------------------------------------------------
+  static void near_callback(btBroadphasePair& pair, btCollisionDispatcher& dispatcher,
+                            const btDispatcherInfo& /*info*/) {
+    Impl* self = static_cast<DemDispatcher&>(dispatcher).impl;
+    const auto* o0 = static_cast<const btCollisionObject*>(pair.m_pProxy0->m_clientObject);
+    const auto* o1 = static_cast<const btCollisionObject*>(pair.m_pProxy1->m_clientObject);
+    const bool w0 = o0->getUserIndex2() == kKindWall;
+    const bool w1 = o1->getUserIndex2() == kKindWall;
+    if (w0 && w1) return;
+    if (w0 || w1) {
+      const btCollisionObject* body = w0 ? o1 : o0;
+      const btCollisionObject* wall = w0 ? o0 : o1;
+      self->body_wall(static_cast<std::size_t>(body->getUserIndex()), wall);
+    } else {
+      std::size_t a = static_cast<std::size_t>(o0->getUserIndex());
+      std::size_t b = static_cast<std::size_t>(o1->getUserIndex());
+      const btCollisionObject* ob = o1;
+      if (a > b) { std::swap(a, b); ob = o0; }
+      self->body_body(a, b, ob);
+    }
+  }
+
+  void sphere_pair(std::size_t sa, std::size_t sb) {
+    const Vec3& ca = world.sphere_pos_[sa];
+    const Vec3& cb = world.sphere_pos_[sb];
+    const double ra = world.sphere_radius_[sa], rb = world.sphere_radius_[sb];
+    const Vec3 d = cb - ca;
+    const double dist2 = d.squaredNorm();
+    const double rs = ra + rb;
+    if (dist2 >= rs * rs) return;
+    const double dist = std::sqrt(dist2);
+    if (dist == 0.0) return;  // coincident centres: no defined normal (refused at set-up)
+    RawContact c;
+    const std::size_t a = static_cast<std::size_t>(world.sphere_body_[sa]);
+    const std::size_t b = static_cast<std::size_t>(world.sphere_body_[sb]);
+    c.key = {static_cast<std::uint32_t>(a), static_cast<std::uint32_t>(sa - world.first_sphere(static_cast<int>(a))),
+             static_cast<std::uint32_t>(b), static_cast<std::uint32_t>(sb - world.first_sphere(static_cast<int>(b)))};
+    c.normal = d / dist;
+    c.overlap = rs - dist;
+    c.point = ca + (ra - 0.5 * c.overlap) * c.normal;
+    c.radius_a = ra;
+    c.radius_b = rb;
+    world.report_contact(c);
+  }
+
+  void body_body(std::size_t a, std::size_t b, const btCollisionObject* ob) {
+    const int ia = static_cast<int>(a), ib = static_cast<int>(b);
+    const std::size_t a0 = world.first_sphere(ia), na = world.sphere_count(ia);
+    const std::size_t b0 = world.first_sphere(ib), nb = world.sphere_count(ib);
+    const auto* compound_b = ob->getCollisionShape()->isCompound()
+                                 ? static_cast<const btCompoundShape*>(ob->getCollisionShape())
+                                 : nullptr;
+    const btDbvt* tree_b = compound_b ? compound_b->getDynamicAabbTree() : nullptr;
+    if (!tree_b || nb <= 2) {
+      for (std::size_t i = 0; i < na; ++i)
+        for (std::size_t j = 0; j < nb; ++j) sphere_pair(a0 + i, b0 + j);
+      return;
+    }
+    // Cull b's children with Bullet's AABB tree of the compound, in b's body frame.
+    struct Collector : btDbvt::ICollide {
+      std::vector<int>* out;
+      void Process(const btDbvtNode* leaf) override { out->push_back(leaf->dataAsInt); }
+    };
+    static thread_local std::vector<int> hits;
+    Collector col;
+    col.out = &hits;
+    const Quat qb_inv = world.q_[b].conjugate();
+    for (std::size_t i = 0; i < na; ++i) {
+      const Vec3 local = qb_inv * (world.sphere_pos_[a0 + i] - world.x_[b]);
+      const double r = world.sphere_radius_[a0 + i];
+      const btDbvtVolume vol = btDbvtVolume::FromCR(bt(local), r);
+      hits.clear();
+      tree_b->collideTV(tree_b->m_root, vol, col);
+      std::sort(hits.begin(), hits.end());
+      for (int j : hits) sphere_pair(a0 + i, b0 + static_cast<std::size_t>(j));
+    }
+  }
+
+  void body_wall(std::size_t b, const btCollisionObject* wall_obj) {
+    const std::size_t w = static_cast<std::size_t>(wall_obj->getUserIndex());
+    const WallDef& def = world.walls_[w];
+    const Pose pose = world.wall_pose(static_cast<int>(w));
+    const Quat q_inv = pose.orientation.conjugate();
+    const int ib = static_cast<int>(b);
+    const std::size_t s0 = world.first_sphere(ib), ns = world.sphere_count(ib);
+    for (std::size_t k = 0; k < ns; ++k) {
+      const std::size_t s = s0 + k;
+      const Vec3 c = world.sphere_pos_[s];
+      const double r = world.sphere_radius_[s];
+      const Vec3 local = q_inv * (c - pose.position);
+      if (def.kind == WallKind::mesh) {
+        mesh_contacts(b, k, w, def, pose, local, r, wall_obj);
+        continue;
+      }
+      SurfacePoint sp;
+      switch (def.kind) {
+        case WallKind::plane: sp = closest_on_plane(local); break;
+        case WallKind::box: sp = closest_on_box(def.half_extents, local); break;
+        case WallKind::cylinder: sp = closest_on_cylinder(def.radius, def.height, local); break;
+        case WallKind::mesh: break;
+      }
+      report_wall(b, k, w, 0, pose, local, sp, r);
+    }
+  }
+
+  void report_wall(std::size_t b, std::size_t child, std::size_t w, std::uint32_t slot,
+                   const Pose& pose, const Vec3& local, const SurfacePoint& sp, double r) {
+    if (sp.distance >= r) return;
+    Vec3 n_local;
+    const Vec3 diff = sp.point - local;
+    const double len = diff.norm();
+    if (len > 1e-14 * r) {
+      n_local = sp.distance >= 0 ? Vec3(diff / len) : Vec3(-diff / len);
+    } else {
+      n_local = Vec3(0, 0, -1);  // centre exactly on a plane-like surface: push along +z
+    }
+    RawContact c;
+    c.key = {static_cast<std::uint32_t>(b), static_cast<std::uint32_t>(child),
+             static_cast<std::uint32_t>(w) | ContactKey::kWallBit, slot};
+    c.normal = pose.orientation * n_local;
+    c.overlap = r - sp.distance;
+    c.point = world.sphere_pos_[world.first_sphere(static_cast<int>(b)) + child] +
+              (r - 0.5 * c.overlap) * c.normal;
+    c.radius_a = r;
+    c.radius_b = 0.0;
+    world.report_contact(c);
+  }
+
+  void mesh_contacts(std::size_t b, std::size_t child, std::size_t w, const WallDef& def,
+                     const Pose& pose, const Vec3& local, double r,
+                     const btCollisionObject* wall_obj) {
+    struct Tri : btTriangleCallback {
+      Vec3 p;
+      double r;
+      std::vector<std::pair<int, SurfacePoint>> found;
+      void processTriangle(btVector3* v, int /*part*/, int index) override {
+        SurfacePoint sp = closest_on_triangle(ei(v[0]), ei(v[1]), ei(v[2]), p);
+        if (sp.distance < r) found.emplace_back(index, sp);
+      }
+    } cb;
+    cb.p = local;
+    cb.r = r;
+    const auto* mesh = static_cast<const btConcaveShape*>(wall_obj->getCollisionShape());
+    const btVector3 lo = bt(local) - btVector3(r, r, r), hi = bt(local) + btVector3(r, r, r);
+    mesh->processAllTriangles(&cb, lo, hi);
+    (void)def;
+    // One contact per touched face; edge and vertex contacts only where no face is touched,
+    // and each distinct closest point once (two triangles share an edge).
+    const bool any_face = std::any_of(cb.found.begin(), cb.found.end(),
+                                      [](const auto& f) { return f.second.on_face; });
+    std::vector<SurfacePoint> kept;
+    std::sort(cb.found.begin(), cb.found.end(),
+              [](const auto& x, const auto& y) { return x.first < y.first; });
+    for (const auto& [index, sp] : cb.found) {
+      if (any_face && !sp.on_face) continue;
+      const bool dup = std::any_of(kept.begin(), kept.end(), [&](const SurfacePoint& k) {
+        return (k.point - sp.point).norm() <= 1e-9 * r;
+      });
+      if (!dup) kept.push_back(sp);
+    }
+    std::stable_sort(kept.begin(), kept.end(), [](const SurfacePoint& x, const SurfacePoint& y) {
+      return x.distance < y.distance;
+    });
+    for (std::size_t k = 0; k < kept.size(); ++k) {
+      report_wall(b, child, w, static_cast<std::uint32_t>(k), pose, local, kept[k], r);
+    }
+  }
+
+  void detect() {
+    set_globals();
+    for (std::size_t b = 0; b < body_objects.size(); ++b) {
+      body_objects[b]->setWorldTransform(bt(world.x_[b], world.q_[b]));
+    }
+    for (std::size_t w = 0; w < wall_objects.size(); ++w) {
+      if (world.walls_[w].motion.empty()) continue;
+      const Pose p = world.wall_pose(static_cast<int>(w));
+      wall_objects[w]->setWorldTransform(bt(p.position, p.orientation));
+    }
+    collision_world->performDiscreteCollisionDetection();
+  }
+
+  // ---- Bullet mode -------------------------------------------------------------------------------
+  static bool contact_added(btManifoldPoint& cp, const btCollisionObjectWrapper* w0, int, int,
+                            const btCollisionObjectWrapper* w1, int, int) {
+    const btCollisionObject* o0 = w0->getCollisionObject();
+    const btCollisionObject* o1 = w1->getCollisionObject();
+    auto* self = static_cast<Impl*>(o0->getUserPointer());
+    if (!self) return false;
+    auto type_of = [&](const btCollisionObject* o) {
+      return o->getUserIndex2() == kKindWall ? self->world.walls_[static_cast<std::size_t>(o->getUserIndex())].type
+                                             : self->world.type_[static_cast<std::size_t>(o->getUserIndex())];
+    };
+    const int ta = type_of(o0), tb = type_of(o1);
+    if (!self->world.has_interaction(ta, tb)) return false;
+    const law::Interaction& p = self->world.pair_law(ta, tb).p;
+    cp.m_combinedFriction = p.static_friction;
+    cp.m_combinedRestitution = p.restitution;
+    // Bullet's rolling friction limits torque = coefficient x normal impulse: a length.
+    double radius = 0.0;
+    for (const btCollisionObjectWrapper* w : {w0, w1}) {
+      if (w->getCollisionShape()->getShapeType() == SPHERE_SHAPE_PROXYTYPE) {
+        radius = std::max(radius, static_cast<const btSphereShape*>(w->getCollisionShape())->getRadius());
+      }
+    }
+    cp.m_combinedRollingFriction = p.rolling_friction * radius;
+    return true;
+  }
+
+  void step_bullet(double dt) {
+    set_globals();
+    const double t_next = world.time_ + dt;
+    for (std::size_t w = 0; w < wall_states.size(); ++w) {
+      if (!wall_states[w]) continue;
+      const Pose p = world.walls_[w].motion.pose_at(world.walls_[w].pose, t_next);
+      wall_states[w]->pose = bt(p.position, p.orientation);
+    }
+    for (std::size_t b = 0; b < body_states.size(); ++b) {
+      if (!body_states[b]) continue;
+      const Pose p = world.prescribed_[b].pose_at(world.initial_pose_[b], t_next);
+      body_states[b]->pose = bt(p.position, p.orientation);
+    }
+    auto* dw = static_cast<btDiscreteDynamicsWorld*>(collision_world.get());
+    dw->stepSimulation(dt, 0, dt);
+    for (std::size_t b = 0; b < body_objects.size(); ++b) {
+      const auto* rb = static_cast<const btRigidBody*>(body_objects[b].get());
+      const btTransform& t = rb->getCenterOfMassTransform();
+      world.x_[b] = ei(t.getOrigin());
+      world.q_[b] = ei(t.getRotation());
+      world.v_[b] = ei(rb->getLinearVelocity());
+      world.w_[b] = ei(rb->getAngularVelocity());
+    }
+  }
+
+  std::size_t contact_points() const {
+    std::size_t n = 0;
+    for (int m = 0; m < dispatcher->getNumManifolds(); ++m) {
+      const btPersistentManifold* pm = dispatcher->getManifoldByIndexInternal(m);
+      for (int k = 0; k < pm->getNumContacts(); ++k) {
+        if (pm->getContactPoint(k).getDistance() < 0) ++n;
+      }
+    }
+    return n;
+  }
+
+  ~Impl() {
+    if (!collision_world) return;
+    for (auto& o : body_objects) collision_world->removeCollisionObject(o.get());
+    for (auto& o : wall_objects) collision_world->removeCollisionObject(o.get());
+    if (!dem && gContactAddedCallback == &Impl::contact_added) gContactAddedCallback = nullptr;
+  }
+};
+
+BulletBackend::BulletBackend(World& world) : impl_(std::make_unique<Impl>(world)) {
+  impl_->build();
+}
+BulletBackend::~BulletBackend() = default;
+void BulletBackend::detect_contacts() { impl_->detect(); }
+void BulletBackend::step_bullet(double dt) { impl_->step_bullet(dt); }
+std::size_t BulletBackend::candidate_pairs() const {
+  return static_cast<std::size_t>(
+      impl_->broadphase->getOverlappingPairCache()->getNumOverlappingPairs());
+}
+std::size_t BulletBackend::bullet_contact_count() const { return impl_->contact_points(); }
+
+}  // namespace seedsim

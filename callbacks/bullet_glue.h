@@ -1,0 +1,82 @@
+#pragma once
+// ================================================================================================
+// The callback contract: how Bullet and seedsim's contact laws divide the work
+// ================================================================================================
+//
+// Who does what
+//   Bullet finds candidates; seedsim computes every force. In ContactMode::dem the glue builds a
+//   btCollisionWorld (collision detection only: no Bullet dynamics world exists, so no Bullet
+//   impulse can ever act on a pair our laws own) and installs its own near callback on the
+//   dispatcher. Bullet's broadphase (btDbvtBroadphase, padded by a small fraction of the
+//   smallest sphere radius, not by its 5 cm default) calls it once per overlapping pair of
+//   collision objects per step.
+//
+// When the callback runs
+//   Inside World::step, after positions have been advanced and before any force is computed,
+//   on the thread that called step(), once per broadphase pair, in Bullet's pair-cache order.
+//   Body 0/1 order is Bullet's; the glue reorders each contact so that the lower body id is
+//   `a` (walls are always `b`), which makes keys, normals and signs independent of Bullet.
+//
+// Which pairs it owns
+//   All of them: seed-seed, seed-soil, soil-soil (body-body) and particle-wall. For body pairs
+//   it walks the child spheres of both bodies, culling with Bullet's own per-compound AABB tree
+//   (btCompoundShape::getDynamicAabbTree), and tests each surviving child pair exactly
+//   (|c_a - c_b| < r_a + r_b). For walls it takes the wall's exact surface (plane, box, open
+//   cylinder shell in closed form; triangle meshes through Bullet's triangle BVH with an exact
+//   sphere-triangle distance). What it may touch: it only appends RawContact records to the
+//   world (World::report_contact); it never changes bodies, the contact table or Bullet state.
+//
+// Why not Bullet's manifolds
+//   - Bullet's sphere-sphere algorithm clears its manifold every step, so a manifold point
+//     never persists (its lifetime stays 0): history stored on btManifoldPoint would be lost.
+//   - Compound-vs-convex pairs share one manifold of at most 4 points: a 10-sphere clump on a
+//     plane would lose 6 of its 10 contacts.
+//   - Manifold depths come from generic algorithms with margins; the closed-form sphere
+//     geometry is exact and cheaper.
+//   So the contact history (plastic overlap, tangential and rolling springs) lives in the
+//   world's own table keyed by (body, child sphere, body or wall, child sphere or slot).
+//
+// What happens to history when a contact ends
+//   A key that is not reported in a step has ended: its energy books are closed
+//   (law::finish_contact) and its record is erased, so a new contact of the same spheres starts
+//   virgin, as EEPA requires. Mesh contacts are keyed by rank (nearest first) per sphere and
+//   mesh, so a sphere rolling across triangle edges keeps its springs.
+//
+// Bullet's default contacts (ContactMode::bullet)
+//   The same bodies go into a btDiscreteDynamicsWorld with its sequential-impulse solver and
+//   default near callback. A contact-added callback sets each manifold point's combined
+//   restitution, friction and rolling friction from the same interaction table (Bullet's
+//   rolling friction is a length: mu_r times the sphere radius), so both modes start from the
+//   same parameters and differ only in the physics.
+// ================================================================================================
+#include <cstddef>
+#include <memory>
+
+namespace seedsim {
+
+class World;
+
+class BulletBackend {
+ public:
+  explicit BulletBackend(World& world);
+  ~BulletBackend();
+  BulletBackend(const BulletBackend&) = delete;
+  BulletBackend& operator=(const BulletBackend&) = delete;
+
+  /// ContactMode::dem: move Bullet's objects to the world's poses and run collision detection;
+  /// the near callback reports every child-sphere contact to the world.
+  void detect_contacts();
+  /// ContactMode::bullet: one step of Bullet's own solver, then copy the state back.
+  void step_bullet(double dt);
+  /// Overlapping pairs in the broadphase after the last detection.
+  std::size_t candidate_pairs() const;
+  /// Contact points with negative distance in Bullet's manifolds (bullet mode).
+  std::size_t bullet_contact_count() const;
+
+  struct Impl;
+
+ private:
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace seedsim

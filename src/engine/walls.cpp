@@ -1,0 +1,119 @@
+#include "engine/walls.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace seedsim {
+
+const char* to_string(WallKind k) {
+  switch (k) {
+    case WallKind::plane: return "plane";
+    case WallKind::box: return "box";
+    case WallKind::cylinder: return "cylinder";
+    case WallKind::mesh: return "mesh";
+  }
+  return "?";
+}
+
+SurfacePoint closest_on_plane(const Vec3& p) { return {Vec3(p.x(), p.y(), 0.0), p.z(), true}; }
+
+SurfacePoint closest_on_box(const Vec3& h, const Vec3& p) {
+  const Vec3 q = p.cwiseMax(-h).cwiseMin(h);
+  if (q != p) return {q, (p - q).norm(), true};
+  // Inside: leave through the nearest face.
+  int axis = 0;
+  double best = h.x() - std::abs(p.x());
+  for (int k = 1; k < 3; ++k) {
+    const double d = h[k] - std::abs(p[k]);
+    if (d < best) { best = d; axis = k; }
+  }
+  Vec3 out = p;
+  out[axis] = p[axis] >= 0 ? h[axis] : -h[axis];
+  return {out, -best, true};
+}
+
+SurfacePoint closest_on_cylinder(double radius, double height, const Vec3& p) {
+  const double rho = std::hypot(p.x(), p.y());
+  const double z = std::clamp(p.z(), 0.0, height);
+  Vec3 dir = rho > 0.0 ? Vec3(p.x() / rho, p.y() / rho, 0.0) : Vec3(1.0, 0.0, 0.0);
+  const Vec3 q(radius * dir.x(), radius * dir.y(), z);
+  return {q, (p - q).norm(), true};
+}
+
+SurfacePoint closest_on_triangle(const Vec3& a, const Vec3& b, const Vec3& c, const Vec3& p) {
+  // Voronoi-region walk (Ericson, Real-Time Collision Detection, 5.1.5).
+  const Vec3 ab = b - a, ac = c - a, ap = p - a;
+  const double d1 = ab.dot(ap), d2 = ac.dot(ap);
+  auto make = [&](const Vec3& q, bool face) { return SurfacePoint{q, (p - q).norm(), face}; };
+  if (d1 <= 0 && d2 <= 0) return make(a, false);
+  const Vec3 bp = p - b;
+  const double d3 = ab.dot(bp), d4 = ac.dot(bp);
+  if (d3 >= 0 && d4 <= d3) return make(b, false);
+  const double vc = d1 * d4 - d3 * d2;
+  if (vc <= 0 && d1 >= 0 && d3 <= 0) return make(a + ab * (d1 / (d1 - d3)), false);
+  const Vec3 cp = p - c;
+  const double d5 = ab.dot(cp), d6 = ac.dot(cp);
+  if (d6 >= 0 && d5 <= d6) return make(c, false);
+  const double vb = d5 * d2 - d1 * d6;
+  if (vb <= 0 && d2 >= 0 && d6 <= 0) return make(a + ac * (d2 / (d2 - d6)), false);
+  const double va = d3 * d6 - d5 * d4;
+  if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0) {
+    return make(b + (c - b) * ((d4 - d3) / ((d4 - d3) + (d5 - d6))), false);
+  }
+  const double denom = 1.0 / (va + vb + vc);
+  return make(a + ab * (vb * denom) + ac * (vc * denom), true);
+}
+
+namespace {
+Quat rotation_to(const Vec3& normal) {
+  return Quat::FromTwoVectors(Vec3::UnitZ(), normal.normalized());
+}
+}  // namespace
+
+WallDef make_plane(const std::string& name, int type, const Vec3& point, const Vec3& normal) {
+  WallDef w;
+  w.name = name;
+  w.kind = WallKind::plane;
+  w.type = type;
+  w.pose.position = point;
+  w.pose.orientation = rotation_to(normal);
+  return w;
+}
+
+WallDef make_box(const std::string& name, int type, const Vec3& center, const Vec3& half) {
+  WallDef w;
+  w.name = name;
+  w.kind = WallKind::box;
+  w.type = type;
+  w.pose.position = center;
+  w.half_extents = half;
+  return w;
+}
+
+WallDef make_cylinder(const std::string& name, int type, const Vec3& base_center, double radius,
+                      double height) {
+  WallDef w;
+  w.name = name;
+  w.kind = WallKind::cylinder;
+  w.type = type;
+  w.pose.position = base_center;
+  w.radius = radius;
+  w.height = height;
+  return w;
+}
+
+WallDef make_rectangle_mesh(const std::string& name, int type, const Vec3& center,
+                            const Vec3& normal, double half_size) {
+  WallDef w;
+  w.name = name;
+  w.kind = WallKind::mesh;
+  w.type = type;
+  w.pose.position = center;
+  w.pose.orientation = rotation_to(normal);
+  const double s = half_size;
+  w.vertices = {Vec3(-s, -s, 0), Vec3(s, -s, 0), Vec3(s, s, 0), Vec3(-s, s, 0)};
+  w.triangles = {{0, 1, 2}, {0, 2, 3}};
+  return w;
+}
+
+}  // namespace seedsim

@@ -1,0 +1,431 @@
+#include "engine/world.h"
+
+#include <Eigen/Eigenvalues>
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+#include <numbers>
+#include <set>
+#include <sstream>
+
+#include "common/error.h"
+#include "laws/time_step.h"
+
+namespace seedsim {
+
+const char* to_string(ContactMode m) { return m == ContactMode::dem ? "dem" : "bullet"; }
+
+std::size_t ContactKeyHash::operator()(const ContactKey& k) const noexcept {
+  auto mix = [](std::uint64_t x) {  // splitmix64 finaliser
+    x ^= x >> 30;
+    x *= 0xbf58476d1ce4e5b9ULL;
+    x ^= x >> 27;
+    x *= 0x94d049bb133111ebULL;
+    return x ^ (x >> 31);
+  };
+  const std::uint64_t lo = (std::uint64_t{k.body_a} << 32) | k.child_a;
+  const std::uint64_t hi = (std::uint64_t{k.body_b} << 32) | k.child_b;
+  return static_cast<std::size_t>(mix(lo) ^ (mix(hi) + 0x9e3779b97f4a7c15ULL));
+}
+
+BodyDef sphere_body(double radius, double density, int type, const Vec3& position) {
+  BodyDef b;
+  b.spheres = {{Vec3::Zero(), radius}};
+  b.mass = density * 4.0 / 3.0 * std::numbers::pi * radius * radius * radius;
+  b.inertia = Eigen::Matrix3d::Identity() * (0.4 * b.mass * radius * radius);
+  b.type = type;
+  b.position = position;
+  return b;
+}
+
+World::World(WorldConfig config) : config_(config) {}
+World::~World() = default;
+
+int World::add_type(const std::string& name, const law::Material& material) {
+  if (initialized_) throw std::logic_error("World::add_type after initialize()");
+  type_names_.push_back(name);
+  materials_.push_back(material);
+  return static_cast<int>(materials_.size() - 1);
+}
+
+void World::set_interaction(int a, int b, const law::Interaction& p) {
+  if (initialized_) throw std::logic_error("World::set_interaction after initialize()");
+  pending_pairs_.emplace_back(a, b);
+  pending_interactions_.push_back(p);
+}
+
+int World::add_body(const BodyDef& def) {
+  if (initialized_) throw std::logic_error("World::add_body after initialize()");
+  const std::size_t id = x_.size();
+  const std::string key = "body " + std::to_string(id);
+  if (def.spheres.empty()) throw ParameterError(key + ": has no spheres");
+  if (!(def.mass > 0.0) || !std::isfinite(def.mass)) {
+    throw ParameterError(key + ": mass = " + std::to_string(def.mass) + " kg, must be > 0");
+  }
+  for (const SphereChild& s : def.spheres) {
+    if (!(s.radius > 0.0)) throw ParameterError(key + ": a sphere radius is not > 0");
+  }
+  // Principal axes: the body frame is turned onto the eigenvectors of the caller's tensor.
+  Eigen::Matrix3d inertia = def.inertia;
+  if (inertia.isZero() && def.spheres.size() == 1 && def.spheres[0].offset.isZero()) {
+    inertia = Eigen::Matrix3d::Identity() * (0.4 * def.mass * def.spheres[0].radius *
+                                             def.spheres[0].radius);
+  }
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(0.5 * (inertia + inertia.transpose()));
+  Eigen::Matrix3d axes = eig.eigenvectors();
+  if (axes.determinant() < 0) axes.col(2) = -axes.col(2);
+  const Vec3 moments = eig.eigenvalues();
+  if (def.motion == BodyMotion::free && !(moments.minCoeff() > 0.0)) {
+    throw ParameterError(key + ": inertia tensor is not positive definite (principal moments " +
+                         std::to_string(moments.x()) + ", " + std::to_string(moments.y()) + ", " +
+                         std::to_string(moments.z()) + " kg m^2)");
+  }
+  const Quat to_principal(axes);
+  x_.push_back(def.position);
+  q_.push_back((def.orientation * to_principal).normalized());
+  v_.push_back(def.velocity);
+  w_.push_back(def.angular_velocity);
+  inertia_.push_back(moments);
+  mass_.push_back(def.mass);
+  type_.push_back(def.type);
+  motion_.push_back(def.motion);
+  prescribed_.push_back(def.prescribed);
+  initial_pose_.push_back({def.position, q_.back()});
+  f_.emplace_back(Vec3::Zero());
+  t_.emplace_back(Vec3::Zero());
+  const Eigen::Matrix3d r = q_.back().toRotationMatrix();
+  L_.push_back(r * moments.asDiagonal() * r.transpose() * def.angular_velocity);
+  double bound = 0.0;
+  for (const SphereChild& s : def.spheres) {
+    sphere_offset_.push_back(axes.transpose() * s.offset);
+    sphere_radius_.push_back(s.radius);
+    sphere_body_.push_back(static_cast<int>(id));
+    sphere_pos_.emplace_back(Vec3::Zero());
+    bound = std::max(bound, s.offset.norm() + s.radius);
+  }
+  bounding_radius_.push_back(bound);
+  sphere_begin_.push_back(sphere_radius_.size());
+  return static_cast<int>(id);
+}
+
+int World::add_wall(const WallDef& def) {
+  if (initialized_) throw std::logic_error("World::add_wall after initialize()");
+  walls_.push_back(def);
+  return static_cast<int>(walls_.size() - 1);
+}
+
+Pose World::wall_pose(int w) const {
+  const WallDef& def = walls_[w];
+  return def.motion.empty() ? def.pose : def.motion.pose_at(def.pose, time_);
+}
+
+void World::set_angular_velocity(int b, const Vec3& w) {
+  w_[b] = w;
+  const Eigen::Matrix3d r = q_[b].toRotationMatrix();
+  L_[b] = r * inertia_[b].asDiagonal() * r.transpose() * w;
+}
+
+void World::set_position(int b, const Vec3& x) {
+  x_[b] = x;
+  if (initialized_) update_spheres();
+}
+
+void World::initialize() {
+  if (initialized_) return;
+  std::vector<std::string> problems;
+  const std::size_t nt = materials_.size();
+  for (std::size_t t = 0; t < nt; ++t) law::validate(materials_[t], type_names_[t], problems);
+  laws_.assign(nt * nt, law::PairLaw{});
+  has_law_.assign(nt * nt, 0);
+  for (std::size_t k = 0; k < pending_pairs_.size(); ++k) {
+    const auto [a, b] = pending_pairs_[k];
+    if (a < 0 || b < 0 || static_cast<std::size_t>(a) >= nt || static_cast<std::size_t>(b) >= nt) {
+      problems.push_back("interaction " + std::to_string(a) + "-" + std::to_string(b) +
+                         ": unknown type");
+      continue;
+    }
+    const std::string key = type_names_[a] + "_" + type_names_[b];
+    law::validate(pending_interactions_[k], key, problems);
+    const law::PairLaw law = law::make_pair_law(pending_interactions_[k], materials_[a], materials_[b]);
+    laws_[pair_index(a, b)] = law;
+    laws_[pair_index(b, a)] = law;
+    has_law_[pair_index(a, b)] = has_law_[pair_index(b, a)] = 1;
+  }
+  // Every pair of types that can meet needs its interaction.
+  std::set<int> body_types(type_.begin(), type_.end()), wall_types;
+  for (const WallDef& w : walls_) wall_types.insert(w.type);
+  for (int t : body_types) {
+    if (t < 0 || static_cast<std::size_t>(t) >= nt) {
+      problems.push_back("a body has unknown type " + std::to_string(t));
+      continue;
+    }
+    for (int u : body_types) {
+      if (u >= 0 && static_cast<std::size_t>(u) < nt && u >= t && !has_law_[pair_index(t, u)]) {
+        problems.push_back("no interaction given for " + type_names_[t] + "-" + type_names_[u]);
+      }
+    }
+    for (int u : wall_types) {
+      if (u >= 0 && static_cast<std::size_t>(u) < nt && !has_law_[pair_index(t, u)]) {
+        problems.push_back("no interaction given for " + type_names_[t] + "-" + type_names_[u] +
+                           " (wall)");
+      }
+    }
+  }
+  if (!problems.empty()) {
+    std::string msg = "invalid parameters:";
+    for (const std::string& p : problems) msg += "\n  " + p;
+    throw ParameterError(msg);
+  }
+  choose_time_step();
+  update_kinematics();
+  update_spheres();
+  bullet_ = std::make_unique<BulletBackend>(*this);
+  initialized_ = true;
+  if (config_.mode == ContactMode::dem) compute_forces();
+}
+
+void World::choose_time_step() {
+  rayleigh_ = std::numeric_limits<double>::infinity();
+  std::size_t worst = 0;
+  for (std::size_t s = 0; s < sphere_radius_.size(); ++s) {
+    const law::Material& m = materials_[type_[sphere_body_[s]]];
+    if (m.rigid) continue;
+    const double tr = law::rayleigh_time_step(sphere_radius_[s], m.density, m.shear_modulus,
+                                              m.poisson_ratio);
+    if (tr < rayleigh_) { rayleigh_ = tr; worst = s; }
+  }
+  if (!std::isfinite(rayleigh_)) {
+    if (config_.dt <= 0.0) throw ParameterError("dt: no deformable sphere to derive it from; give dt");
+    return;
+  }
+  if (config_.dt <= 0.0) {
+    config_.dt = config_.default_dt_fraction * rayleigh_;
+    return;
+  }
+  const double fraction = config_.dt / rayleigh_;
+  if (fraction <= config_.max_dt_fraction) return;
+  std::ostringstream msg;
+  msg << "dt = " << config_.dt << " s is " << fraction << " of the Rayleigh time step T_R = "
+      << rayleigh_ << " s (sphere radius " << sphere_radius_[worst] << " m, type "
+      << type_names_[type_[sphere_body_[worst]]] << "); the stable limit used is "
+      << config_.max_dt_fraction << " T_R = " << config_.max_dt_fraction * rayleigh_ << " s";
+  if (!config_.allow_unsafe_dt) {
+    throw ParameterError(msg.str() + ". Choose a smaller dt or set allow_unsafe_dt.");
+  }
+  std::fprintf(stderr, "WARNING: UNSAFE TIME STEP ALLOWED BY OVERRIDE: %s\n", msg.str().c_str());
+}
+
+void World::update_kinematics() {
+  const double t_mid = time_ - 0.5 * config_.dt;
+  for (std::size_t b = 0; b < x_.size(); ++b) {
+    if (motion_[b] == BodyMotion::fixed) {
+      v_[b].setZero();
+      w_[b].setZero();
+    } else if (motion_[b] == BodyMotion::prescribed) {
+      const Pose p = prescribed_[b].pose_at(initial_pose_[b], time_);
+      x_[b] = p.position;
+      q_[b] = p.orientation;
+      const double tv = std::max(0.0, t_mid);
+      v_[b] = prescribed_[b].point_velocity(p, x_[b], tv);
+      w_[b] = prescribed_[b].angular_velocity(tv);
+    }
+  }
+}
+
+void World::update_spheres() {
+  for (std::size_t b = 0; b < x_.size(); ++b) {
+    const Eigen::Matrix3d r = q_[b].toRotationMatrix();
+    for (std::size_t s = sphere_begin_[b]; s < sphere_begin_[b + 1]; ++s) {
+      sphere_pos_[s] = x_[b] + r * sphere_offset_[s];
+    }
+  }
+}
+
+Vec3 World::omega_from_momentum(std::size_t b, const Quat& q, const Vec3& L) const {
+  const Vec3& i = inertia_[b];
+  if (i.x() == i.y() && i.y() == i.z()) return L / i.x();
+  const Eigen::Matrix3d r = q.toRotationMatrix();
+  return r * (r.transpose() * L).cwiseQuotient(i);
+}
+
+namespace {
+Quat rotate_by(const Quat& q, const Vec3& w, double t) {
+  const double angle = w.norm() * t;
+  if (angle == 0.0) return q;
+  return (Quat(Eigen::AngleAxisd(angle, w / w.norm())) * q).normalized();
+}
+}  // namespace
+
+void World::step() {
+  if (!initialized_) initialize();
+  const double h = config_.dt;
+  if (config_.mode == ContactMode::bullet) {
+    bullet_->step_bullet(h);
+    time_ += h;
+    ++step_;
+    update_spheres();
+    contact_count_ = bullet_->bullet_contact_count();
+    return;
+  }
+  for (std::size_t b = 0; b < x_.size(); ++b) {
+    if (!is_free(b)) continue;
+    v_[b] += (0.5 * h / mass_[b]) * f_[b];
+    L_[b] += 0.5 * h * t_[b];
+    x_[b] += h * v_[b];
+    // Midpoint rotation: omega at the half-turned orientation, then the full turn.
+    const Vec3 w1 = omega_from_momentum(b, q_[b], L_[b]);
+    const Quat q_half = rotate_by(q_[b], w1, 0.5 * h);
+    const Vec3 w2 = omega_from_momentum(b, q_half, L_[b]);
+    q_[b] = rotate_by(q_[b], w2, h);
+    w_[b] = omega_from_momentum(b, q_[b], L_[b]);
+  }
+  time_ += h;
+  ++step_;
+  update_kinematics();
+  update_spheres();
+  compute_forces();
+  for (std::size_t b = 0; b < x_.size(); ++b) {
+    if (!is_free(b)) continue;
+    v_[b] += (0.5 * h / mass_[b]) * f_[b];
+    L_[b] += 0.5 * h * t_[b];
+    w_[b] = omega_from_momentum(b, q_[b], L_[b]);
+  }
+}
+
+void World::run(std::int64_t steps) {
+  for (std::int64_t k = 0; k < steps; ++k) step();
+}
+
+Vec3 World::point_velocity_b(const ContactKey& k, const Vec3& p) const {
+  if (k.is_wall()) {
+    const WallDef& w = walls_[k.wall()];
+    if (w.motion.empty()) return Vec3::Zero();
+    return w.motion.point_velocity(wall_pose(static_cast<int>(k.wall())), p,
+                                   std::max(0.0, time_ - 0.5 * config_.dt));
+  }
+  return v_[k.body_b] + w_[k.body_b].cross(p - x_[k.body_b]);
+}
+
+void World::compute_forces() {
+  for (std::size_t b = 0; b < x_.size(); ++b) {
+    f_[b] = is_free(b) ? Vec3(mass_[b] * config_.gravity) : Vec3::Zero();
+    t_[b].setZero();
+  }
+  raw_.clear();
+  bullet_->detect_contacts();
+  std::sort(raw_.begin(), raw_.end(),
+            [](const RawContact& x, const RawContact& y) { return x.key < y.key; });
+  records_.clear();
+  const std::int64_t stamp = step_ + 1;
+  double stored_n = 0.0, stored_t = 0.0, stored_r = 0.0;
+  for (const RawContact& c : raw_) {
+    const std::size_t a = c.key.body_a;
+    const bool wall = c.key.is_wall();
+    const std::size_t b = wall ? 0 : c.key.body_b;
+    const int type_b = wall ? walls_[c.key.wall()].type : type_[b];
+    const std::size_t li = pair_index(type_[a], type_b);
+    if (!has_law_[li]) continue;  // refused at initialize(); kept for safety
+    const law::PairLaw& law = laws_[li];
+
+    law::ContactGeometry g;
+    g.overlap = c.overlap;
+    g.normal = c.normal;
+    const Vec3 va = v_[a] + w_[a].cross(c.point - x_[a]);
+    g.velocity = va - point_velocity_b(c.key, c.point);
+    g.omega_i = w_[a];
+    g.arm_i = (c.point - x_[a]).norm();
+    const bool b_infinite = wall || !is_free(b);
+    const double mass_b = b_infinite ? std::numeric_limits<double>::infinity() : mass_[b];
+    const double mass_a = is_free(a) ? mass_[a] : std::numeric_limits<double>::infinity();
+    g.mass_eff = law::effective_mass(mass_a, mass_b);
+    g.radius_eff = law::effective_radius(c.radius_a, c.radius_b);
+    g.rolling_inertia_i = is_free(a) ? inertia_[a].mean() + mass_[a] * g.arm_i * g.arm_i : 0.0;
+    if (!wall) {
+      g.omega_j = w_[b];
+      g.arm_j = (c.point - x_[b]).norm();
+      g.rolling_inertia_j = is_free(b) ? inertia_[b].mean() + mass_[b] * g.arm_j * g.arm_j : 0.0;
+    }
+    g.j_is_wall = wall;
+    g.dt = config_.dt;
+
+    TableEntry& entry = table_[c.key];
+    entry.stamp = stamp;
+    const law::ContactResult r = law::evaluate_contact(law, g, entry.history);
+
+    f_[a] += r.force;
+    t_[a] += (c.point - x_[a]).cross(r.force) + r.torque_i;
+    if (!wall) {
+      f_[b] -= r.force;
+      t_[b] += (c.point - x_[b]).cross(-r.force) + r.torque_j;
+    }
+    tally_.normal_damping += r.energy.normal_damping;
+    tally_.tangential_damping += r.energy.tangential_damping;
+    tally_.sliding += r.energy.sliding;
+    tally_.rolling += r.energy.rolling;
+    tally_.hysteresis += r.energy.hysteresis;
+    stored_n += r.stored_normal;
+    stored_t += r.stored_tangential;
+    stored_r += r.stored_rolling;
+    // Work by walls and prescribed bodies: the power they deliver is (force on the other
+    // body) . (their material velocity at the contact); here with half-step velocities.
+    if (b_infinite) tally_.boundary_work += r.force.dot(point_velocity_b(c.key, c.point)) * g.dt;
+    if (!is_free(a)) tally_.boundary_work -= r.force.dot(va) * g.dt;
+    if (config_.record_contacts) {
+      ContactRecord rec;
+      rec.key = c.key;
+      rec.point = c.point;
+      rec.normal = c.normal;
+      rec.overlap = c.overlap;
+      rec.force = r.force;
+      rec.normal_force = r.normal_force;
+      rec.branch = r.branch;
+      rec.sliding = r.sliding;
+      records_.push_back(rec);
+    }
+  }
+  contact_count_ = raw_.size();
+  tally_.stored_normal = stored_n;
+  tally_.stored_tangential = stored_t;
+  tally_.stored_rolling = stored_r;
+  // Contacts not seen this step have ended: close their books and forget them.
+  for (auto it = table_.begin(); it != table_.end();) {
+    if (it->second.stamp == stamp) {
+      ++it;
+      continue;
+    }
+    const ContactKey& k = it->first;
+    const int tb = k.is_wall() ? walls_[k.wall()].type : type_[k.body_b];
+    const law::EnergyStep e = law::finish_contact(laws_[pair_index(type_[k.body_a], tb)],
+                                                  it->second.history);
+    tally_.hysteresis += e.hysteresis;
+    tally_.sliding += e.sliding;
+    tally_.rolling += e.rolling;
+    it = table_.erase(it);
+  }
+}
+
+double World::kinetic_energy() const {
+  double e = 0.0;
+  for (std::size_t b = 0; b < x_.size(); ++b) {
+    if (!is_free(b)) continue;
+    e += 0.5 * mass_[b] * v_[b].squaredNorm() + 0.5 * w_[b].dot(L_[b]);
+  }
+  return e;
+}
+
+EnergyTally World::energy() const {
+  EnergyTally e = tally_;
+  e.kinetic = kinetic_energy();
+  e.potential = 0.0;
+  for (std::size_t b = 0; b < x_.size(); ++b) {
+    if (is_free(b)) e.potential -= mass_[b] * config_.gravity.dot(x_[b]);
+  }
+  return e;
+}
+
+std::size_t World::candidate_pair_count() const {
+  return bullet_ ? bullet_->candidate_pairs() : 0;
+}
+
+}  // namespace seedsim

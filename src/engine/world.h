@@ -1,0 +1,256 @@
+#pragma once
+// The DEM world: bodies (spheres and sphere clumps), walls, the contact table and the
+// integrator. Bullet finds which child spheres are near each other and near walls
+// (callbacks/bullet_glue.h); our laws (callbacks/laws) compute every force. In
+// ContactMode::bullet the same bodies are handed to Bullet's own rigid-body solver instead,
+// with restitution, friction and rolling friction mapped from the same interaction table, so a
+// scenario can show what Bullet's impulses get wrong.
+//
+// Integration: velocity Verlet for translation; for rotation the angular momentum L is kicked
+// by the torque and the orientation is advanced by a midpoint rotation with
+// omega = R I_body^-1 R^T L, so the full inertia tensor and the gyroscopic term of a clump are
+// exact in the equations and second order in time. Forces at step n+1 use the positions of
+// n+1 and the half-step velocities (as LIGGGHTS does).
+//
+// Determinism: contacts are sorted by key before forces are accumulated, so the result does
+// not depend on the order in which Bullet reports pairs.
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <unordered_map>
+#include <vector>
+
+#include "engine/motion.h"
+#include "engine/walls.h"
+#include "bullet_glue.h"
+#include "laws/contact_law.h"
+
+namespace seedsim {
+
+enum class ContactMode { dem, bullet };
+const char* to_string(ContactMode m);
+
+enum class BodyMotion { free, fixed, prescribed };
+
+struct SphereChild {
+  Vec3 offset{0, 0, 0};  ///< centre in the body frame (unit: m)
+  double radius = 0.0;   ///< (unit: m)
+};
+
+struct BodyDef {
+  std::vector<SphereChild> spheres;
+  double mass = 0.0;                                     ///< (unit: kg)
+  /// Inertia tensor about the centre of mass in the body frame (unit: kg m^2), as the caller
+  /// computed it (from the mesh for a clump). It need not be diagonal: the world diagonalises
+  /// it and turns the body frame onto the principal axes. Never Bullet's box estimate.
+  Eigen::Matrix3d inertia = Eigen::Matrix3d::Zero();
+  int type = 0;
+  Vec3 position{0, 0, 0};                                ///< centre of mass (unit: m)
+  Quat orientation = Quat::Identity();
+  Vec3 velocity{0, 0, 0};                                ///< (unit: m/s)
+  Vec3 angular_velocity{0, 0, 0};                        ///< world frame (unit: rad/s)
+  BodyMotion motion = BodyMotion::free;
+  Motion prescribed;                                     ///< for BodyMotion::prescribed
+};
+
+/// A solid sphere body of this radius, density and material type.
+BodyDef sphere_body(double radius, double density, int type, const Vec3& position);
+
+struct WorldConfig {
+  double dt = 0.0;                 ///< 0: use default_dt_fraction of the Rayleigh step (s)
+  Vec3 gravity{0, 0, -9.81};       ///< (unit: m/s^2)
+  ContactMode mode = ContactMode::dem;
+  double default_dt_fraction = 0.2;  ///< EDEM's recommendation for dense packings
+  double max_dt_fraction = 0.4;      ///< refuse larger steps (EDEM's upper "normal" bound)
+  bool allow_unsafe_dt = false;      ///< explicit override; prints a warning to stderr
+  /// Broadphase padding as a fraction of the smallest sphere radius. Bullet's defaults
+  /// (gDbvtMargin 0.05 m, gContactBreakingThreshold 0.02 m) are set for metre-sized bodies
+  /// and make every millimetre sphere a candidate of every other.
+  double broadphase_padding = 0.05;
+  bool record_contacts = true;       ///< keep the per-step contact list for output
+};
+
+/// Energy bookkeeping of the whole world (unit: J). Everything but `kinetic`, `potential` and
+/// the stored terms is cumulative since the start.
+struct EnergyTally {
+  double kinetic = 0.0;
+  double potential = 0.0;          ///< gravity, -m g.x summed over free bodies
+  double stored_normal = 0.0;
+  double stored_tangential = 0.0;
+  double stored_rolling = 0.0;
+  double normal_damping = 0.0;
+  double tangential_damping = 0.0;
+  double sliding = 0.0;
+  double rolling = 0.0;
+  double hysteresis = 0.0;         ///< EEPA plastic + adhesive loss
+  double boundary_work = 0.0;      ///< work done on the bodies by walls and prescribed bodies
+  double dissipated() const {
+    return normal_damping + tangential_damping + sliding + rolling + hysteresis;
+  }
+  /// Conserved: kinetic + potential + stored + dissipated - boundary_work.
+  double balance() const {
+    return kinetic + potential + stored_normal + stored_tangential + stored_rolling +
+           dissipated() - boundary_work;
+  }
+};
+
+/// Identifies one child-sphere contact: (body, child) against (body, child) with the lower
+/// body first, or (body, child) against (wall, slot). Walls carry kWallBit.
+struct ContactKey {
+  static constexpr std::uint32_t kWallBit = 0x80000000u;
+  std::uint32_t body_a = 0, child_a = 0, body_b = 0, child_b = 0;
+  bool is_wall() const { return (body_b & kWallBit) != 0; }
+  std::uint32_t wall() const { return body_b & ~kWallBit; }
+  friend bool operator==(const ContactKey&, const ContactKey&) = default;
+  friend auto operator<=>(const ContactKey&, const ContactKey&) = default;
+};
+struct ContactKeyHash {
+  std::size_t operator()(const ContactKey& k) const noexcept;
+};
+
+/// What the glue reports for one child-sphere contact in one step.
+struct RawContact {
+  ContactKey key;
+  Vec3 point{0, 0, 0};    ///< middle of the overlap (unit: m)
+  Vec3 normal{0, 0, 1};   ///< from body a to b / into the wall
+  double overlap = 0.0;   ///< (unit: m)
+  double radius_a = 0.0;  ///< child sphere radii (b: 0 for a wall) (unit: m)
+  double radius_b = 0.0;
+};
+
+/// A contact of the last step, for output and tests.
+struct ContactRecord {
+  ContactKey key;
+  Vec3 point{0, 0, 0};
+  Vec3 normal{0, 0, 1};
+  double overlap = 0.0;
+  Vec3 force{0, 0, 0};  ///< on body a (unit: N)
+  double normal_force = 0.0;
+  law::Branch branch = law::Branch::none;
+  bool sliding = false;
+};
+
+class World {
+ public:
+  explicit World(WorldConfig config);
+  ~World();
+  World(const World&) = delete;
+  World& operator=(const World&) = delete;
+
+  // ---- set-up (before the first step) ----------------------------------------------------------
+  int add_type(const std::string& name, const law::Material& material);
+  /// The interaction of two types (symmetric). Every pair of types that can meet needs one.
+  void set_interaction(int type_a, int type_b, const law::Interaction& p);
+  int add_body(const BodyDef& def);
+  int add_wall(const WallDef& def);
+  /// Validates every parameter (all problems at once, as seedsim::ParameterError), picks or
+  /// checks the time step, builds the Bullet world. Called by the first step() if not before.
+  void initialize();
+
+  // ---- running ----------------------------------------------------------------------------------
+  void step();
+  void run(std::int64_t steps);
+
+  // ---- state ----------------------------------------------------------------------------------
+  double time() const { return time_; }
+  std::int64_t step_count() const { return step_; }
+  double dt() const { return config_.dt; }
+  double rayleigh_time_step() const { return rayleigh_; }
+  const WorldConfig& config() const { return config_; }
+  std::size_t body_count() const { return x_.size(); }
+  std::size_t sphere_count() const { return sphere_radius_.size(); }
+  std::size_t wall_count() const { return walls_.size(); }
+  const Vec3& position(int b) const { return x_[b]; }
+  const Quat& orientation(int b) const { return q_[b]; }
+  const Vec3& velocity(int b) const { return v_[b]; }
+  const Vec3& angular_velocity(int b) const { return w_[b]; }
+  const Vec3& force(int b) const { return f_[b]; }    ///< last step's total force (N)
+  const Vec3& torque(int b) const { return t_[b]; }   ///< last step's total torque (N m)
+  double mass(int b) const { return mass_[b]; }
+  const Vec3& principal_moments(int b) const { return inertia_[b]; }
+  int body_type(int b) const { return type_[b]; }
+  std::size_t first_sphere(int b) const { return sphere_begin_[b]; }
+  std::size_t sphere_count(int b) const { return sphere_begin_[b + 1] - sphere_begin_[b]; }
+  const Vec3& sphere_position(std::size_t s) const { return sphere_pos_[s]; }
+  double sphere_radius(std::size_t s) const { return sphere_radius_[s]; }
+  int sphere_body(std::size_t s) const { return sphere_body_[s]; }
+  Pose wall_pose(int w) const;
+  const WallDef& wall(int w) const { return walls_[w]; }
+  void set_velocity(int b, const Vec3& v) { v_[b] = v; }
+  void set_angular_velocity(int b, const Vec3& w);
+  void set_position(int b, const Vec3& x);
+
+  const std::vector<ContactRecord>& contacts() const { return records_; }
+  std::size_t contact_count() const { return contact_count_; }
+  /// Broadphase candidate pairs of the last step (bodies and walls).
+  std::size_t candidate_pair_count() const;
+  /// Energy tally; kinetic and potential are of the current state.
+  EnergyTally energy() const;
+  const std::vector<std::string>& type_names() const { return type_names_; }
+  const law::PairLaw& pair_law(int a, int b) const { return laws_[pair_index(a, b)]; }
+  bool has_interaction(int a, int b) const { return has_law_[pair_index(a, b)]; }
+  std::size_t type_count() const { return materials_.size(); }
+  const law::Material& material(int type) const { return materials_[type]; }
+  double kinetic_energy() const;
+
+  /// Called by the glue for each child-sphere contact it finds in one step.
+  void report_contact(const RawContact& c) { raw_.push_back(c); }
+
+ private:
+  friend class BulletBackend;
+  friend struct BulletBackend::Impl;
+  std::size_t pair_index(int a, int b) const {
+    return static_cast<std::size_t>(a) * materials_.size() + static_cast<std::size_t>(b);
+  }
+  void update_spheres();
+  void update_kinematics();
+  void compute_forces();
+  void choose_time_step();
+  Vec3 omega_from_momentum(std::size_t b, const Quat& q, const Vec3& L) const;
+  bool is_free(std::size_t b) const { return motion_[b] == BodyMotion::free; }
+  Vec3 point_velocity_b(const ContactKey& k, const Vec3& p) const;
+
+  WorldConfig config_;
+  bool initialized_ = false;
+  double time_ = 0.0;
+  std::int64_t step_ = 0;
+  double rayleigh_ = 0.0;
+
+  std::vector<std::string> type_names_;
+  std::vector<law::Material> materials_;
+  std::vector<law::Interaction> pending_interactions_;
+  std::vector<std::pair<int, int>> pending_pairs_;
+  std::vector<law::PairLaw> laws_;
+  std::vector<char> has_law_;
+
+  // bodies, structure of arrays
+  std::vector<Vec3> x_, v_, w_, L_, f_, t_, inertia_;
+  std::vector<Quat> q_;
+  std::vector<double> mass_;
+  std::vector<int> type_;
+  std::vector<BodyMotion> motion_;
+  std::vector<Motion> prescribed_;
+  std::vector<Pose> initial_pose_;
+  std::vector<double> bounding_radius_;
+  // child spheres
+  std::vector<std::size_t> sphere_begin_{0};
+  std::vector<Vec3> sphere_offset_, sphere_pos_;
+  std::vector<double> sphere_radius_;
+  std::vector<int> sphere_body_;
+
+  std::vector<WallDef> walls_;
+
+  struct TableEntry {
+    law::ContactHistory history;
+    std::int64_t stamp = 0;
+  };
+  std::unordered_map<ContactKey, TableEntry, ContactKeyHash> table_;
+  std::vector<RawContact> raw_;
+  std::vector<ContactRecord> records_;
+  std::size_t contact_count_ = 0;
+  EnergyTally tally_;
+
+  std::unique_ptr<BulletBackend> bullet_;
+};
+
+}  // namespace seedsim
