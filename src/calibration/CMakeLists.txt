@@ -3,6 +3,9 @@ add_library(seedsim_calibration STATIC
   design.cpp
   design_csv.cpp
   model.cpp
+  optimise.cpp
+  plots.cpp
+  report.cpp
   stats.cpp)
 target_include_directories(seedsim_calibration PUBLIC ${PROJECT_SOURCE_DIR}/src)
 target_link_libraries(seedsim_calibration
@@ -14,4 +17,12 @@ if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_L
   target_compile_options(seedsim_calibration PRIVATE -Wno-restrict)
 endif()
 
+add_executable(doe tools/doe.cpp tools/tool_common.cpp)
+target_link_libraries(doe PRIVATE seedsim_calibration seedsim_options CLI11::CLI11)
 
+add_executable(analyze tools/analyze.cpp tools/tool_common.cpp)
+target_link_libraries(analyze PRIVATE seedsim_calibration seedsim_options CLI11::CLI11)
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
+  target_compile_options(doe PRIVATE -Wno-restrict)
+  target_compile_options(analyze PRIVATE -Wno-restrict)
+endif()
