@@ -110,11 +110,23 @@ void plot_pareto(const LinearModelFit& fit, const std::filesystem::path& png, do
   const double t_crit = t_quantile(1.0 - 0.5 * alpha, fit.residual_df());
 
   const int bar_h = 30;
-  const int left = 170, right = 60, top = 70, bottom = 70;
-  const int width = 900;
+  // The left margin fits the longest term label.
+  double label_w = 60.0;
+  {
+    Canvas probe(10, 10);
+    cairo_set_font_size(probe.cr.get(), 14);
+    for (const Bar& b : bars) {
+      cairo_text_extents_t e;
+      cairo_text_extents(probe.cr.get(), b.term.c_str(), &e);
+      label_w = std::max(label_w, e.x_advance);
+    }
+  }
+  const int left = static_cast<int>(label_w) + 30, right = 70, top = 80, bottom = 70;
+  const int width = std::max(900, left + 600);
   const int height = top + bottom + bar_h * static_cast<int>(std::max<std::size_t>(bars.size(), 1));
   Canvas cv(width, height);
   cairo_t* cr = cv.cr.get();
+  cairo_set_source_rgb(cr, 0.1, 0.1, 0.1);
   const double plot_w = width - left - right;
   double tmax = t_crit;
   for (const Bar& b : bars) {

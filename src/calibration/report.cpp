@@ -1,5 +1,6 @@
 #include "calibration/report.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <sstream>
@@ -41,15 +42,17 @@ nlohmann::json jnum(double v) {
 }  // namespace
 
 std::string anova_text(const LinearModelFit& fit) {
+  std::size_t w = 18;
+  for (const AnovaRow& r : fit.anova()) w = std::max(w, r.source.size() + 2);
   std::ostringstream o;
   o << "Response: " << fit.response_name() << "   runs: " << fit.run_count() << "\n\n";
   o << "ANOVA (Type III sums of squares)\n";
-  o << pad("Source", 18, false) << pad("SS", 12) << pad("df", 5) << pad("MS", 12) << pad("F", 10)
+  o << pad("Source", w, false) << pad("SS", 12) << pad("df", 5) << pad("MS", 12) << pad("F", 10)
     << pad("p", 10) << "\n";
   for (const AnovaRow& r : fit.anova()) {
     std::string mark;
     if (!std::isnan(r.p) && r.source != "Lack of fit") mark = r.p < 0.01 ? " **" : r.p < 0.05 ? " *" : "";
-    o << pad(r.source, 18, false) << pad(num(r.ss), 12) << pad(num(r.df, "%.0f"), 5)
+    o << pad(r.source, w, false) << pad(num(r.ss), 12) << pad(num(r.df, "%.0f"), 5)
       << pad(num(r.ms), 12) << pad(num(r.f, "%.3f"), 10) << pad(pval(r.p), 10) << mark << "\n";
   }
   o << "(** p < 0.01, * p < 0.05)\n\n";
@@ -58,16 +61,16 @@ std::string anova_text(const LinearModelFit& fit) {
     << "   residual std = " << num(fit.residual_std()) << "\n\n";
   const int ci = static_cast<int>(std::lround(100.0 * fit.confidence()));
   o << "Coefficients in coded units (" << ci << " % confidence intervals)\n";
-  o << pad("Term", 18, false) << pad("estimate", 11) << pad("std err", 10) << pad("t", 9)
+  o << pad("Term", w, false) << pad("estimate", 11) << pad("std err", 10) << pad("t", 9)
     << pad("p", 10) << pad("CI low", 11) << pad("CI high", 11) << pad("VIF", 7) << "\n";
   for (const Coefficient& c : fit.coefficients()) {
-    o << pad(c.term, 18, false) << pad(num(c.estimate), 11) << pad(num(c.std_error), 10)
+    o << pad(c.term, w, false) << pad(num(c.estimate), 11) << pad(num(c.std_error), 10)
       << pad(num(c.t, "%.3f"), 9) << pad(pval(c.p), 10) << pad(num(c.ci_low), 11)
       << pad(num(c.ci_high), 11) << pad(num(c.vif, "%.2f"), 7) << "\n";
   }
   o << "\nCoefficients in actual units\n";
   for (const ActualCoefficient& c : fit.coefficients_actual()) {
-    o << pad(c.term, 18, false) << pad(num(c.value, "%.6g"), 14) << "\n";
+    o << pad(c.term, w, false) << pad(num(c.value, "%.6g"), 14) << "\n";
   }
   return o.str();
 }
