@@ -161,7 +161,10 @@ void World::initialize() {
       continue;
     }
     for (int u : body_types) {
-      if (u >= 0 && static_cast<std::size_t>(u) < nt && u >= t && !has_law_[pair_index(t, u)]) {
+      // A type meets itself only if it has two bodies.
+      const bool can_meet = u != t || std::count(type_.begin(), type_.end(), t) > 1;
+      if (can_meet && u >= 0 && static_cast<std::size_t>(u) < nt && u >= t &&
+          !has_law_[pair_index(t, u)]) {
         problems.push_back("no interaction given for " + type_names_[t] + "-" + type_names_[u]);
       }
     }
