@@ -51,13 +51,13 @@ double eepa_adhesive_stiffness(const EepaConstants& c, double delta_p) {
 }
 
 double eepa_stored_energy(const EepaConstants& c, double delta, double delta_p) {
-  double e = c.f0 * delta;
-  if (delta > delta_p) {
-    const double n1 = c.n + 1.0;
-    e += c.k2 * ((std::pow(delta, n1) - std::pow(delta_p, n1)) / n1 -
-                 std::pow(delta_p, c.n) * (delta - delta_p));
-  }
-  return e;
+  // The integral of k2 (x^n - dp^n) from dp to delta is >= 0 on both sides of dp: compressed
+  // above dp, stretched (tensile) below it. Both parts come back if the contact retraces the
+  // k2 line, so both are stored; dropping the tensile part (as a first version did) booked it
+  // as dissipated on the way down and as negative hysteresis on the way back up.
+  const double n1 = c.n + 1.0;
+  return c.f0 * delta + c.k2 * ((std::pow(delta, n1) - std::pow(delta_p, n1)) / n1 -
+                                std::pow(delta_p, c.n) * (delta - delta_p));
 }
 
 NormalResult eepa_normal(const EepaConstants& c, double delta, ContactHistory& h) {
@@ -65,8 +65,19 @@ NormalResult eepa_normal(const EepaConstants& c, double delta, ContactHistory& h
   if (!(delta > 0.0)) return r;
   const double dn = std::pow(delta, c.n);
   const double dx = std::pow(delta, c.chi);
-  const double dpn = std::pow(h.delta_p, c.n);
-  const double fu = c.k2 * (dn - dpn);
+  double fu = c.k2 * (dn - std::pow(h.delta_p, c.n));
+  if (!(fu > -h.k_adh * dx) && delta > h.delta_prev) {
+    // Reloading from the adhesive branch (eepa.md 4.6): a new k2 line through the turning
+    // point (delta_prev, f0 - k_adh delta_prev^chi), which was on the adhesive branch because
+    // the k2 line rises faster than the adhesive curve. The force this step is read off the
+    // new line, as LIGGGHTS does. (A first version put the line through the current point and
+    // kept this step on the adhesive curve: continuous too, but that step walked up the
+    // irreversible adhesive curve and created energy of O(step).) k_adh stays frozen so the
+    // force does not jump (4.6 [Rec]).
+    const double dq = h.delta_prev;
+    h.delta_p = std::pow(std::pow(dq, c.n) + (h.k_adh / c.k2) * std::pow(dq, c.chi), 1.0 / c.n);
+    fu = c.k2 * (dn - std::pow(h.delta_p, c.n));
+  }
   const double k1dn = c.k1 * dn;
   const double dnm1 = std::pow(delta, c.n - 1.0);
   // Virgin-branch test with a relative tolerance: on that branch fu == k1 dn analytically and
@@ -84,17 +95,19 @@ NormalResult eepa_normal(const EepaConstants& c, double delta, ContactHistory& h
     r.k_tangent = c.n * c.k2 * dnm1;
   } else {
     r.branch = Branch::adhesive;
-    if (delta > h.delta_prev) {
-      // Reloading from the adhesive branch: a new k2 line through the current point. k_adh
-      // stays frozen so the force does not jump (eepa.md 4.6 [Rec]).
-      h.delta_p = std::pow(dn + (h.k_adh / c.k2) * dx, 1.0 / c.n);
-    }
     r.f_spring = c.f0 - h.k_adh * dx;
     const double k_adh_slope = c.chi > 0.0 ? c.chi * h.k_adh * std::pow(delta, c.chi - 1.0) : 0.0;
     r.k_tangent = std::clamp(k_adh_slope, 0.0, c.n * c.k2 * dnm1);
   }
   h.delta_prev = delta;
-  r.stored = eepa_stored_energy(c, delta, h.delta_p);
+  // On the adhesive branch the recoverable energy is that of the k2 line through the current
+  // point: the line a reload would follow (eepa.md 4.6). It is the line the reload step switches
+  // to, so the stored energy does not jump there, and it vanishes at separation. Going down the
+  // adhesive branch it falls no faster than the work done, so the hysteresis stays >= 0.
+  const double dp_stored = r.branch == Branch::adhesive
+                               ? std::pow(dn + (h.k_adh / c.k2) * dx, 1.0 / c.n)
+                               : h.delta_p;
+  r.stored = eepa_stored_energy(c, delta, dp_stored);
   r.limit_force =
       r.branch == Branch::adhesive ? 0.0 : std::abs(r.f_spring + h.k_adh * dx - c.f0);
   return r;

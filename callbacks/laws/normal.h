@@ -47,12 +47,14 @@ double eepa_adhesive_stiffness(const EepaConstants& c, double delta_p);
 
 /// The three-branch hysteretic force (Thakur 2014 eq. 2; the paper's eq. 2) with the history
 /// rules of eepa.md 4.9: delta_p = lambda_p^(1/n) delta_max on the virgin branch; reloading
-/// from the adhesive branch follows a new k2 line through the current point; k_adh is frozen
+/// from the adhesive branch follows a new k2 line through the turning point; k_adh is frozen
 /// except on the virgin branch, so the force stays continuous through every switch (4.6 [Rec]).
 NormalResult eepa_normal(const EepaConstants& c, double delta, ContactHistory& h);
 
-/// The EEPA stored energy on the current k2 line plus the f0 potential (unit: J):
-/// k2 [(d^(n+1) - dp^(n+1))/(n+1) - dp^n (d - dp)] + f0 d for d > dp, else f0 d.
+/// The EEPA stored energy on the k2 line of plastic overlap dp plus the f0 potential (unit: J):
+/// k2 [(d^(n+1) - dp^(n+1))/(n+1) - dp^n (d - dp)] + f0 d, for d on either side of dp (below
+/// dp the k2 spring is stretched and stores energy too). eepa_normal evaluates it on the
+/// adhesive branch with the k2 line through the current point, the line a reload follows.
 double eepa_stored_energy(const EepaConstants& c, double delta, double delta_p);
 
 /// Normal viscous damping coefficient c_n >= 0 (unit: N s/m); the damping force is c_n * v_n

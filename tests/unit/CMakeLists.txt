@@ -1,0 +1,4 @@
+# Unit tier: no Bullet, milliseconds each (ctest -L unit).
+seedsim_add_test(test_laws LABEL unit
+  SOURCES test_law_hertz.cpp test_law_eepa.cpp test_law_energy.cpp
+  LIBS seedsim_laws)
