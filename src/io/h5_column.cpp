@@ -35,6 +35,15 @@ Column create_column(hid_t group, const std::string& group_path, const std::stri
   Handle dcpl = plist_handle(H5Pcreate(H5P_DATASET_CREATE), file, "cannot create a property list");
   check_status(H5Pset_chunk(dcpl.get(), rank, chunk.data()), file,
                "cannot set the chunks of " + full);
+  // No modification times: they would change metadata on every write and make files differ.
+  check_status(H5Pset_obj_track_times(dcpl.get(), 0), file, "cannot set time tracking");
+  if (spec.allocate_early && spec.gzip_level == 0) {
+    check_status(H5Pset_alloc_time(dcpl.get(), H5D_ALLOC_TIME_EARLY), file,
+                 "cannot set the allocation time of " + full);
+    if (spec.fill == nullptr)  // rows beyond the frame counter are never read: do not fill
+      check_status(H5Pset_fill_time(dcpl.get(), H5D_FILL_TIME_NEVER), file,
+                   "cannot set the fill time of " + full);
+  }
   if (spec.gzip_level > 0) {
     check_status(H5Pset_shuffle(dcpl.get()), file, "cannot set the shuffle filter of " + full);
     check_status(H5Pset_deflate(dcpl.get(), static_cast<unsigned>(spec.gzip_level)), file,
@@ -100,7 +109,7 @@ std::pair<Handle, Handle> row_selection(const Column& column, hsize_t first, hsi
 
 void write_rows(Column& column, hsize_t first, hsize_t count, hid_t mem_type, const void* data,
                 const std::filesystem::path& file) {
-  resize_rows(column, first + count, file);
+  if (first + count > column.rows) resize_rows(column, first + count, file);
   if (count == 0 || column.row_size() == 0) return;
   auto [file_space, mem_space] = row_selection(column, first, count, file);
   check_status(H5Dwrite(column.dataset.get(), mem_type, mem_space.get(), file_space.get(),

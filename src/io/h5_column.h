@@ -26,6 +26,10 @@ struct ColumnSpec {
   const void* fill = nullptr;  ///< fill value in file_type's memory twin, or nullptr
   hid_t fill_type = H5I_INVALID_HID;
   std::string unit;            ///< stored as the dataset attribute "unit" when not empty
+  /// Allocate chunks when the extent grows, not when first written, so that writing rows
+  /// into the allocated extent changes no metadata (ignored with gzip: a compressed chunk is
+  /// reallocated on every write anyway).
+  bool allocate_early = false;
 };
 
 Column create_column(hid_t group, const std::string& group_path, const std::string& name,
@@ -33,7 +37,8 @@ Column create_column(hid_t group, const std::string& group_path, const std::stri
 Column open_column(hid_t group, const std::string& group_path, const std::string& name,
                    const std::filesystem::path& file);
 
-/// Sets the first extent to first + count and writes count rows from data (mem_type values).
+/// Writes count rows from data (mem_type values), growing the first extent to first + count
+/// when it is smaller.
 void write_rows(Column& column, hsize_t first, hsize_t count, hid_t mem_type, const void* data,
                 const std::filesystem::path& file);
 /// Sets the first extent (shrinking drops rows).

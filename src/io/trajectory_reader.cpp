@@ -73,8 +73,13 @@ TrajectoryReader::TrajectoryReader(const std::filesystem::path& h5_path)
 
   h5::Handle fg = h5::group_handle(H5Gopen2(root, "frames", H5P_DEFAULT), h5_path,
                                    "cannot open group /frames");
-  const auto counter = h5::read_int64_attribute(fg.get(), "frame_count", h5_path);
-  if (!counter) throw InputError(h5_path, "has no frame counter (/frames@frame_count)");
+  std::optional<std::int64_t> counter;
+  if (h5::link_exists(fg.get(), "frame_count")) {
+    std::int64_t value = 0;
+    h5::read_fixed(fg.get(), "frame_count", H5T_NATIVE_INT64, 1, &value, h5_path);
+    counter = value;
+  }
+  if (!counter) throw InputError(h5_path, "has no frame counter (/frames/frame_count)");
   d.time = h5::open_column(fg.get(), "/frames", "time", h5_path);
   d.step = h5::open_column(fg.get(), "/frames", "step", h5_path);
   d.position = h5::open_column(fg.get(), "/frames", "position", h5_path);

@@ -45,6 +45,9 @@ h5::Handle file_access(const std::filesystem::path& file) {
   h5::Handle fapl = h5::plist_handle(H5Pcreate(H5P_FILE_ACCESS), file, "cannot create a fapl");
   h5::check_status(H5Pset_libver_bounds(fapl.get(), H5F_LIBVER_V18, H5F_LIBVER_V18), file,
                    "cannot set format bounds");
+  // 8-byte alignment: the frame counter's 8 bytes never straddle a page, so its one write is
+  // all or nothing.
+  h5::check_status(H5Pset_alignment(fapl.get(), 8, 8), file, "cannot set alignment");
   H5AC_cache_config_t config{};
   config.version = H5AC__CURR_CACHE_CONFIG_VERSION;
   h5::check_status(H5Pget_mdc_config(fapl.get(), &config), file, "cannot read cache config");
@@ -80,7 +83,10 @@ struct TrajectoryWriter::Impl {
   h5::Handle frames_group;
   h5::Handle scalars_group;
   h5::Handle contacts_group;
-  h5::Handle frame_count_attr;
+  h5::Handle frame_counter;  // /frames/frame_count, contiguous, one int64
+
+  hsize_t frame_capacity = 0;    // allocated rows of every /frames array
+  hsize_t contact_capacity = 0;  // allocated rows of every /contacts column
 
   h5::Column time, step, position, orientation, velocity, angular_velocity, sphere_position;
   h5::Column contact_offset, body_i, child_i, body_j, child_j, point, normal_force,
@@ -102,7 +108,39 @@ struct TrajectoryWriter::Impl {
   void reopen(const BodyTable& bodies);
   void create_scalar(const std::string& name);
   void write_xdmf();
+  std::vector<h5::Column*> frame_columns();
+  std::vector<h5::Column*> contact_columns();
+  /// Sets the extent of every /frames array (contact_offset: rows + 1) to rows.
+  void resize_all(hsize_t rows, bool force);
+  void resize_contacts(hsize_t rows, bool force);
 };
+
+std::vector<h5::Column*> TrajectoryWriter::Impl::frame_columns() {
+  std::vector<h5::Column*> out{&time, &step, &position, &orientation, &velocity,
+                               &angular_velocity};
+  if (m > 0) out.push_back(&sphere_position);
+  for (auto& entry : scalars) out.push_back(&entry.second);
+  return out;
+}
+
+std::vector<h5::Column*> TrajectoryWriter::Impl::contact_columns() {
+  if (!options.write_contacts) return {};
+  return {&body_i, &child_i, &body_j, &child_j, &point, &normal_force, &tangential_force,
+          &overlap, &branch};
+}
+
+void TrajectoryWriter::Impl::resize_all(hsize_t rows, bool force) {
+  if (rows == frame_capacity && !force) return;
+  for (h5::Column* c : frame_columns()) h5::resize_rows(*c, rows, h5_path);
+  if (options.write_contacts) h5::resize_rows(contact_offset, rows + 1, h5_path);
+  frame_capacity = rows;
+}
+
+void TrajectoryWriter::Impl::resize_contacts(hsize_t rows, bool force) {
+  if (rows == contact_capacity && !force) return;
+  for (h5::Column* c : contact_columns()) h5::resize_rows(*c, rows, h5_path);
+  contact_capacity = rows;
+}
 
 void TrajectoryWriter::Impl::create(const BodyTable& bodies) {
   h5::Handle fapl = file_access(h5_path);
@@ -138,29 +176,29 @@ void TrajectoryWriter::Impl::create(const BodyTable& bodies) {
   const hid_t fg = frames_group.get();
   const int gz = options.compression_level;
   time = h5::create_column(fg, "/frames", "time",
-                           {H5T_IEEE_F64LE, {}, kSeriesChunk, 0, nullptr, H5I_INVALID_HID, "s"},
+                           {H5T_IEEE_F64LE, {}, kSeriesChunk, 0, nullptr, H5I_INVALID_HID, "s", true},
                            h5_path);
   step = h5::create_column(fg, "/frames", "step",
-                           {H5T_STD_I64LE, {}, kSeriesChunk, 0, nullptr, H5I_INVALID_HID, ""},
+                           {H5T_STD_I64LE, {}, kSeriesChunk, 0, nullptr, H5I_INVALID_HID, "", true},
                            h5_path);
   // One frame per chunk: a frame's chunks are written once and never rewritten (see Options).
   position = h5::create_column(fg, "/frames", "position",
-                               {H5T_IEEE_F64LE, {n, 3}, 1, gz, nullptr, H5I_INVALID_HID, "m"},
+                               {H5T_IEEE_F64LE, {n, 3}, 1, gz, nullptr, H5I_INVALID_HID, "m", true},
                                h5_path);
   orientation = h5::create_column(
       fg, "/frames", "orientation",
-      {H5T_IEEE_F64LE, {n, 4}, 1, gz, nullptr, H5I_INVALID_HID, "1 (quaternion w, x, y, z)"},
+      {H5T_IEEE_F64LE, {n, 4}, 1, gz, nullptr, H5I_INVALID_HID, "1 (quaternion w, x, y, z)", true},
       h5_path);
   velocity = h5::create_column(fg, "/frames", "velocity",
-                               {H5T_IEEE_F64LE, {n, 3}, 1, gz, nullptr, H5I_INVALID_HID, "m/s"},
+                               {H5T_IEEE_F64LE, {n, 3}, 1, gz, nullptr, H5I_INVALID_HID, "m/s", true},
                                h5_path);
   angular_velocity = h5::create_column(
       fg, "/frames", "angular_velocity",
-      {H5T_IEEE_F64LE, {n, 3}, 1, gz, nullptr, H5I_INVALID_HID, "rad/s"}, h5_path);
+      {H5T_IEEE_F64LE, {n, 3}, 1, gz, nullptr, H5I_INVALID_HID, "rad/s", true}, h5_path);
   if (m > 0)
     sphere_position = h5::create_column(
         fg, "/frames", "sphere_position",
-        {H5T_IEEE_F64LE, {m, 3}, 1, gz, nullptr, H5I_INVALID_HID, "m"}, h5_path);
+        {H5T_IEEE_F64LE, {m, 3}, 1, gz, nullptr, H5I_INVALID_HID, "m", true}, h5_path);
   scalars_group = h5::group_handle(
       H5Gcreate2(fg, "scalars", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), h5_path,
       "cannot create group /frames/scalars");
@@ -168,7 +206,7 @@ void TrajectoryWriter::Impl::create(const BodyTable& bodies) {
   if (options.write_contacts) {
     contact_offset = h5::create_column(
         fg, "/frames", "contact_offset",
-        {H5T_STD_I64LE, {}, kSeriesChunk, 0, nullptr, H5I_INVALID_HID, ""}, h5_path);
+        {H5T_STD_I64LE, {}, kSeriesChunk, 0, nullptr, H5I_INVALID_HID, "", true}, h5_path);
     const std::int64_t zero = 0;
     h5::write_rows(contact_offset, 0, 1, H5T_NATIVE_INT64, &zero, h5_path);
     contacts_group = h5::group_handle(
@@ -178,7 +216,7 @@ void TrajectoryWriter::Impl::create(const BodyTable& bodies) {
     auto col = [&](const char* name, hid_t type, std::vector<hsize_t> inner, const char* unit) {
       return h5::create_column(cg, "/contacts", name,
                                {type, std::move(inner), kContactChunk, 0, nullptr,
-                                H5I_INVALID_HID, unit},
+                                H5I_INVALID_HID, unit, true},
                                h5_path);
     };
     body_i = col("body_i", H5T_STD_U32LE, {}, "");
@@ -192,10 +230,13 @@ void TrajectoryWriter::Impl::create(const BodyTable& bodies) {
     branch = col("branch", H5T_STD_I32LE, {}, "");
   }
 
-  // Created last and only ever overwritten in place: the frame counter readers trust.
-  h5::write_int64_attribute(fg, "frame_count", 0, h5_path);
-  frame_count_attr = h5::attribute_handle(H5Aopen(fg, "frame_count", H5P_DEFAULT), h5_path,
-                                          "cannot open /frames@frame_count");
+  // The frame counter readers trust: contiguous, so its 8 bytes sit at a fixed address and
+  // updating it is one raw write that touches no metadata.
+  const std::int64_t zero_frames = 0;
+  h5::write_fixed(fg, "frame_count", H5T_STD_I64LE, H5T_NATIVE_INT64, 1, &zero_frames, "",
+                  h5_path);
+  frame_counter = h5::dataset_handle(H5Dopen2(fg, "frame_count", H5P_DEFAULT), h5_path,
+                                     "cannot open /frames/frame_count");
   flush();
 }
 
@@ -259,11 +300,12 @@ void TrajectoryWriter::Impl::reopen(const BodyTable& bodies) {
                                   (file_contacts ? "with" : "without") +
                                   " contacts; append with the same write_contacts option");
 
-  frame_count_attr = h5::attribute_handle(H5Aopen(fg, "frame_count", H5P_DEFAULT), h5_path,
-                                          "cannot open /frames@frame_count");
+  frame_counter = h5::dataset_handle(H5Dopen2(fg, "frame_count", H5P_DEFAULT), h5_path,
+                                     "cannot open /frames/frame_count");
   std::int64_t count = 0;
-  h5::check_status(H5Aread(frame_count_attr.get(), H5T_NATIVE_INT64, &count), h5_path,
-                   "cannot read /frames@frame_count");
+  h5::check_status(H5Dread(frame_counter.get(), H5T_NATIVE_INT64, H5S_ALL, H5S_ALL,
+                           H5P_DEFAULT, &count),
+                   h5_path, "cannot read /frames/frame_count");
   if (count < 0 || static_cast<hsize_t>(count) > time.rows)
     throw InputError(h5_path, "frame counter " + std::to_string(count) +
                                   " does not match its /frames/time dataset");
@@ -317,18 +359,12 @@ void TrajectoryWriter::Impl::reopen(const BodyTable& bodies) {
     branch = h5::open_column(cg, "/contacts", "branch", h5_path);
   }
 
-  // Drop whatever a killed writer left after the last complete frame.
-  for (h5::Column* c : {&time, &step, &position, &orientation, &velocity, &angular_velocity})
-    h5::resize_rows(*c, f, h5_path);
-  if (m > 0) h5::resize_rows(sphere_position, f, h5_path);
-  for (auto& [name, column] : scalars) h5::resize_rows(column, f, h5_path);
-  if (file_contacts) {
-    h5::resize_rows(contact_offset, f + 1, h5_path);
-    const auto rows = static_cast<hsize_t>(offsets.back());
-    for (h5::Column* c : {&body_i, &child_i, &body_j, &child_j, &point, &normal_force,
-                          &tangential_force, &overlap, &branch})
-      h5::resize_rows(*c, rows, h5_path);
-  }
+  // Rows after the counter (a frame a killed writer did not finish, or preallocation) are
+  // simply overwritten; the arrays keep their allocated extent as capacity.
+  frame_capacity = time.rows;
+  if (file_contacts) contact_capacity = body_i.rows;
+  resize_all(std::max<hsize_t>(frame_capacity, f), true);
+  if (file_contacts) resize_contacts(std::max<hsize_t>(contact_capacity, static_cast<hsize_t>(offsets.back())), true);
   flush();
 }
 
@@ -336,9 +372,9 @@ void TrajectoryWriter::Impl::create_scalar(const std::string& name) {
   const double nan = std::numeric_limits<double>::quiet_NaN();
   h5::Column column = h5::create_column(
       scalars_group.get(), "/frames/scalars", name,
-      {H5T_IEEE_F64LE, {}, kSeriesChunk, 0, &nan, H5T_NATIVE_DOUBLE, ""}, h5_path);
+      {H5T_IEEE_F64LE, {}, kSeriesChunk, 0, &nan, H5T_NATIVE_DOUBLE, "", true}, h5_path);
   // Earlier frames read as the fill value, NaN: the scalar did not exist then.
-  h5::resize_rows(column, static_cast<hsize_t>(frames), h5_path);
+  h5::resize_rows(column, frame_capacity, h5_path);
   scalar_index[name] = scalars.size();
   scalars.emplace_back(name, std::move(column));
 }
@@ -348,12 +384,12 @@ void TrajectoryWriter::Impl::write_xdmf() {
   layout.h5_file_name = h5_path.filename().string();
   layout.bodies = n;
   layout.spheres = m;
-  layout.frame_extent = static_cast<std::uint64_t>(frames);
+  layout.frame_extent = frame_capacity;
   layout.times = times;
   layout.contacts = options.write_contacts;
   if (layout.contacts) {
     layout.contact_offsets = offsets;
-    layout.contact_extent = static_cast<std::uint64_t>(offsets.back());
+    layout.contact_extent = contact_capacity;
   }
   detail::write_xdmf_atomically(xdmf_path, layout);
   last_xdmf = std::chrono::steady_clock::now();
@@ -534,8 +570,26 @@ void TrajectoryWriter::append_frame(const FrameView& frame) {
       d.create_scalar(entry.first);
       created = true;
     }
-  // New objects reach the disk before any raw data of this frame (see file_access()).
-  if (created) d.flush();
+  // Capacity grows in steps of a quarter (at least 16 frames, 4096 contacts), so metadata
+  // changes in O(log frames) flushes only; between them a frame changes raw data alone.
+  const auto need = static_cast<hsize_t>(d.frames) + 1;
+  bool grew = false;
+  if (need > d.frame_capacity) {
+    d.resize_all(std::max(need, d.frame_capacity + std::max<hsize_t>(16, d.frame_capacity / 4)),
+                 false);
+    grew = true;
+  }
+  if (d.options.write_contacts) {
+    const auto rows = static_cast<hsize_t>(d.offsets.back()) + frame.contacts.size();
+    if (rows > d.contact_capacity) {
+      d.resize_contacts(
+          std::max(rows, d.contact_capacity + std::max<hsize_t>(4096, d.contact_capacity / 4)),
+          false);
+      grew = true;
+    }
+  }
+  // New objects and extents reach the disk before any raw data of this frame.
+  if (created || grew) d.flush();
 
   const auto f = static_cast<hsize_t>(d.frames);
   const std::filesystem::path& p = d.h5_path;
@@ -588,10 +642,14 @@ void TrajectoryWriter::append_frame(const FrameView& frame) {
     h5::write_rows(d.contact_offset, f + 1, 1, H5T_NATIVE_INT64, &next_offset, p);
   }
 
-  // The frame counter last, then one flush: the frame exists once both are on disk.
+  // The frame's data on disk first, then the counter (one aligned 8-byte write) and a second
+  // flush. A kill before the counter reaches the disk leaves the old count, and the rows of the
+  // torn frame are ignored by readers and overwritten on resume.
+  d.flush();
   const std::int64_t count = d.frames + 1;
-  h5::check_status(H5Awrite(d.frame_count_attr.get(), H5T_NATIVE_INT64, &count), p,
-                   "cannot write /frames@frame_count");
+  h5::check_status(H5Dwrite(d.frame_counter.get(), H5T_NATIVE_INT64, H5S_ALL, H5S_ALL,
+                            H5P_DEFAULT, &count),
+                   p, "cannot write /frames/frame_count");
   d.flush();
   d.frames = count;
   d.times.push_back(frame.time);
@@ -620,8 +678,12 @@ void TrajectoryWriter::close() {
   if (!impl_ || impl_->closed) return;
   Impl& d = *impl_;
   d.closed = true;  // even if what follows throws: a second close() must not retry
+  // Drop the preallocated rows so that the closed file holds exactly its frames.
+  d.resize_all(static_cast<hsize_t>(d.frames), false);
+  if (d.options.write_contacts) d.resize_contacts(static_cast<hsize_t>(d.offsets.back()), false);
+  d.flush();
   d.write_xdmf();
-  d.frame_count_attr.reset();
+  d.frame_counter.reset();
   for (h5::Column* c : {&d.time, &d.step, &d.position, &d.orientation, &d.velocity,
                         &d.angular_velocity, &d.sphere_position, &d.contact_offset, &d.body_i,
                         &d.child_i, &d.body_j, &d.child_j, &d.point, &d.normal_force,
