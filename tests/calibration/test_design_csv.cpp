@@ -44,7 +44,7 @@ const char* head =
 
 }  // namespace
 
-TEST(DesignCsv, RoundTrip) {
+TEST(CalibrationDesignCsv, RoundTrip) {
   const Design d = sample();
   std::istringstream in(to_csv(d));
   const Design r = parse_design_csv(in, "mem.csv");
@@ -61,7 +61,7 @@ TEST(DesignCsv, RoundTrip) {
   EXPECT_EQ(r.response("angle")->unit, "deg");
 }
 
-TEST(DesignCsv, EmptyResponseCellsAreRunsNotYetDone) {
+TEST(CalibrationDesignCsv, EmptyResponseCellsAreRunsNotYetDone) {
   const Design d = parse_design_csv(*std::make_unique<std::istringstream>(
                                         std::string(head) + "1,1,factorial,0.1,\n2,2,factorial,0.3,NA\n"),
                                     "x.csv");
@@ -70,13 +70,13 @@ TEST(DesignCsv, EmptyResponseCellsAreRunsNotYetDone) {
   EXPECT_DOUBLE_EQ(d.coded()(0, 0), -1.0);
 }
 
-TEST(DesignCsv, WrongColumnCountNamesFileAndLine) {
+TEST(CalibrationDesignCsv, WrongColumnCountNamesFileAndLine) {
   const std::string msg = error_of(std::string(head) + "1,1,factorial,0.1,30\n2,2,factorial,0.3\n");
   EXPECT_NE(msg.find("bad.csv:6:"), std::string::npos) << msg;
   EXPECT_NE(msg.find("expected 5 columns, found 4"), std::string::npos) << msg;
 }
 
-TEST(DesignCsv, NonNumericCellNamesLineAndColumn) {
+TEST(CalibrationDesignCsv, NonNumericCellNamesLineAndColumn) {
   const std::string msg = error_of(std::string(head) + "1,1,factorial,zero.1,30\n");
   EXPECT_NE(msg.find("bad.csv:5:4:"), std::string::npos) << msg;
   EXPECT_NE(msg.find("'zero.1'"), std::string::npos) << msg;
@@ -84,14 +84,14 @@ TEST(DesignCsv, NonNumericCellNamesLineAndColumn) {
   EXPECT_NE(msg2.find("bad.csv:5:5:"), std::string::npos) << msg2;
 }
 
-TEST(DesignCsv, UnknownUnit) {
+TEST(CalibrationDesignCsv, UnknownUnit) {
   const std::string msg = error_of(
       "# factor: mu low=0.1 high=0.3\nrun,std_order,point,mu [furlong],angle [deg]\n1,1,factorial,0.1,2\n");
   EXPECT_NE(msg.find("bad.csv:2:4:"), std::string::npos) << msg;
   EXPECT_NE(msg.find("unknown unit 'furlong'"), std::string::npos) << msg;
 }
 
-TEST(DesignCsv, OtherMistakes) {
+TEST(CalibrationDesignCsv, OtherMistakes) {
   EXPECT_NE(error_of("# factor: mu low=0.3 high=0.1\n").find("bad.csv:1:"), std::string::npos);
   EXPECT_NE(error_of("# factor: mu low=0.1\n").find("needs both"), std::string::npos);
   EXPECT_NE(error_of("run,std_order,point,mu [-]\n").find("no '# factor:'"), std::string::npos);
@@ -103,7 +103,7 @@ TEST(DesignCsv, OtherMistakes) {
   EXPECT_NE(error_of(std::string(head)).find("no runs"), std::string::npos);
 }
 
-TEST(DesignCsv, MissingFile) {
+TEST(CalibrationDesignCsv, MissingFile) {
   try {
     (void)read_design_csv("/nonexistent/design.csv");
     FAIL();

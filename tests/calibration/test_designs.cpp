@@ -17,9 +17,9 @@ std::vector<Factor> factors(std::size_t k) {
 }
 }  // namespace
 
-class PlackettBurman : public ::testing::TestWithParam<std::size_t> {};
+class CalibrationPlackettBurman : public ::testing::TestWithParam<std::size_t> {};
 
-TEST_P(PlackettBurman, ColumnsBalancedAndOrthogonal) {
+TEST_P(CalibrationPlackettBurman, ColumnsBalancedAndOrthogonal) {
   const std::size_t n = GetParam();
   const Design d = plackett_burman(n, factors(3));
   ASSERT_EQ(d.run_count(), n);
@@ -33,9 +33,9 @@ TEST_P(PlackettBurman, ColumnsBalancedAndOrthogonal) {
       << xtx;
 }
 
-INSTANTIATE_TEST_SUITE_P(Runs, PlackettBurman, ::testing::Values(12u, 20u, 24u));
+INSTANTIATE_TEST_SUITE_P(Runs, CalibrationPlackettBurman, ::testing::Values(12u, 20u, 24u));
 
-TEST(PlackettBurmanDesign, TwelveRunsMatchPaperTable4) {
+TEST(CalibrationPlackettBurmanDesign, TwelveRunsMatchPaperTable4) {
   // Table 4's X1..X11 columns, rows 1..12 (row 13 is the centre point).
   const int t4[12][11] = {{1, 1, -1, 1, 1, 1, -1, -1, -1, 1, -1}, {-1, 1, 1, -1, 1, 1, 1, -1, -1, -1, 1},
                           {1, -1, 1, 1, -1, 1, 1, 1, -1, -1, -1}, {-1, 1, -1, 1, 1, -1, 1, 1, 1, -1, -1},
@@ -54,12 +54,12 @@ TEST(PlackettBurmanDesign, TwelveRunsMatchPaperTable4) {
   EXPECT_FALSE(d.factors()[6].dummy);
 }
 
-TEST(PlackettBurmanDesign, RejectsOtherSizes) {
+TEST(CalibrationPlackettBurmanDesign, RejectsOtherSizes) {
   EXPECT_THROW(plackett_burman(16, factors(3)), std::invalid_argument);
   EXPECT_THROW(plackett_burman(12, factors(12)), std::invalid_argument);
 }
 
-TEST(Factorial, FullAndFractional) {
+TEST(CalibrationFactorial, FullAndFractional) {
   const Design full = full_factorial(factors(3), 2);
   EXPECT_EQ(full.run_count(), 10u);
   const Eigen::MatrixXd cube = full.coded().topRows(8);
@@ -82,7 +82,7 @@ TEST(Factorial, FullAndFractional) {
   EXPECT_THROW(fractional_factorial(factors(5), {"AB", "AB"}), std::invalid_argument);  // aliased
 }
 
-TEST(CentralComposite, RotatableVarianceDependsOnlyOnRadius) {
+TEST(CalibrationCentralComposite, RotatableVarianceDependsOnlyOnRadius) {
   for (std::size_t k : {2u, 3u, 4u}) {
     const Design d = central_composite(factors(k), CompositeType::circumscribed, 4);
     EXPECT_NEAR(d.coded().cwiseAbs().maxCoeff(), std::pow(std::pow(2.0, static_cast<double>(k)), 0.25), 1e-12);
@@ -109,7 +109,7 @@ TEST(CentralComposite, RotatableVarianceDependsOnlyOnRadius) {
   EXPECT_GT(std::abs(on_axis - diagonal), 1e-3);
 }
 
-TEST(CentralComposite, InscribedLevelsMatchPaperTable6) {
+TEST(CalibrationCentralComposite, InscribedLevelsMatchPaperTable6) {
   // Table 6 rows gamma, 1, 0, -1, -gamma, printed to 4 decimals (0.13 is 0.125 rounded to 2).
   const std::vector<Factor> f = {{"static_friction", "-", 0.05, 0.2},
                                  {"surface_energy", "J/m^2", 1, 5},
@@ -135,7 +135,7 @@ TEST(CentralComposite, InscribedLevelsMatchPaperTable6) {
   }
 }
 
-TEST(BoxBehnken, RunsAndBalance) {
+TEST(CalibrationBoxBehnken, RunsAndBalance) {
   const std::size_t expected[] = {12, 24, 40};
   for (std::size_t k = 3; k <= 5; ++k) {
     const Design d = box_behnken(factors(k), 3);
@@ -154,7 +154,7 @@ TEST(BoxBehnken, RunsAndBalance) {
   EXPECT_THROW(box_behnken(factors(6), 1), std::invalid_argument);
 }
 
-TEST(RunOrder, SeededRandomisationIsAPermutationAndReproducible) {
+TEST(CalibrationRunOrder, SeededRandomisationIsAPermutationAndReproducible) {
   Design a = central_composite(factors(3), CompositeType::face_centred, 6);
   const Design original = a;
   Design b = a;
@@ -178,7 +178,7 @@ TEST(RunOrder, SeededRandomisationIsAPermutationAndReproducible) {
   EXPECT_TRUE(a.coded() == original.coded());
 }
 
-TEST(Evaluate, CallbackSeesActualValuesInRunOrder) {
+TEST(CalibrationEvaluate, CallbackSeesActualValuesInRunOrder) {
   Design d = central_composite({{"mu", "-", 0.1, 0.3}, {"gamma", "J/m^2", 1, 5}}, CompositeType::inscribed, 2);
   d.randomise(5);
   std::vector<std::size_t> seen;
@@ -196,7 +196,7 @@ TEST(Evaluate, CallbackSeesActualValuesInRunOrder) {
   }
 }
 
-TEST(ActualUnits, PolynomialAgreesWithCodedPrediction) {
+TEST(CalibrationActualUnits, PolynomialAgreesWithCodedPrediction) {
   Design d = central_composite({{"a", "-", 0.05, 0.2}, {"b", "J/m^2", 1, 5}, {"c", "-", 0.4, 0.7}},
                                CompositeType::inscribed, 3);
   evaluate(d, "y", "deg", [](const RunPoint& p) {
@@ -217,7 +217,7 @@ TEST(ActualUnits, PolynomialAgreesWithCodedPrediction) {
   }
 }
 
-TEST(LinearModel, ExactFitAndRankDeficiency) {
+TEST(CalibrationLinearModel, ExactFitAndRankDeficiency) {
   Design d = full_factorial(factors(2), 3);
   evaluate(d, "y", "-", [](const RunPoint& p) { return 1.0 + 2.0 * p.coded(0) - 3.0 * p.coded(1); });
   const LinearModelFit fit(d, "y", ModelSpec::make(2, {0, 1}, ModelSpec::Order::interaction));

@@ -20,7 +20,7 @@ LinearModelFit run_loop(Design& d, const ResponseFunction& fn, const std::string
 
 }  // namespace
 
-TEST(IdentityModel, PlaneFamilyAndClosestToCentre) {
+TEST(CalibrationIdentityModel, PlaneFamilyAndClosestToCentre) {
   // y = 10 + 6a + 3b on a in [0, 1], b in [0, 2]; in coded units y = 16 + 3a' + 3b'.
   Design d = central_composite({{"a", "-", 0, 1}, {"b", "m", 0, 2}}, CompositeType::face_centred, 3);
   d.randomise(3);
@@ -46,7 +46,7 @@ TEST(IdentityModel, PlaneFamilyAndClosestToCentre) {
   EXPECT_NEAR(s.point.predicted, 17.5, 1e-7);
 }
 
-TEST(IdentityModel, SecondResponsePicksTheMemberItHits) {
+TEST(CalibrationIdentityModel, SecondResponsePicksTheMemberItHits) {
   Design d = central_composite({{"a", "-", 0, 1}, {"b", "m", 0, 2}}, CompositeType::circumscribed, 3);
   const LinearModelFit fit = run_loop(d, [](const RunPoint& p) { return 10 + 6 * p.value("a") + 3 * p.value("b"); });
   // A second experiment (think: the slide angle) that reads a directly.
@@ -60,7 +60,7 @@ TEST(IdentityModel, SecondResponsePicksTheMemberItHits) {
   EXPECT_NEAR(dz.point.actual(0), 0.8, 1e-3);
 }
 
-TEST(IdentityModel, SphereFamilyInThreeFactors) {
+TEST(CalibrationIdentityModel, SphereFamilyInThreeFactors) {
   // y = |x|^2 in coded units: the level y = 1 is the unit sphere, a surface of solutions.
   Design d = central_composite({{"p", "-", -1, 1}, {"q", "-", -1, 1}, {"r", "-", -1, 1}},
                                CompositeType::circumscribed, 2);
@@ -75,7 +75,7 @@ TEST(IdentityModel, SphereFamilyInThreeFactors) {
                std::invalid_argument);
 }
 
-TEST(PaperSurface, FamilyForTheMeasuredAngles) {
+TEST(CalibrationPaperSurface, FamilyForTheMeasuredAngles) {
   // Equation 12 as the surface (coded units), design region = the paper's inscribed ranges.
   Design d = central_composite({{"static_friction", "-", 0.05, 0.2}, {"surface_energy", "J/m^2", 1, 5},
                                 {"plasticity_ratio", "-", 0.4, 0.7}},

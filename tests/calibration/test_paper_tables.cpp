@@ -122,7 +122,7 @@ double rounding_bound(const Design& d, Q q, double half_step) {
   return bound;
 }
 
-TEST(PaperTable5, PlackettBurmanAnova) {
+TEST(CalibrationPaperTable5, PlackettBurmanAnova) {
   const Design d = paper_pb();
   const ModelSpec spec = ModelSpec::make(11, d.real_factors(), ModelSpec::Order::linear);
   const LinearModelFit fit(d, "angle", spec);
@@ -166,7 +166,7 @@ TEST(PaperTable5, PlackettBurmanAnova) {
   EXPECT_EQ(fit.anova_row("Lack of fit"), nullptr) << "one centre point: no pure error";
 }
 
-TEST(PaperEquation12, CodedCoefficients) {
+TEST(CalibrationPaperEquation12, CodedCoefficients) {
   const Design d = paper_ccd(rotatable_alpha(3));
   const LinearModelFit fit(d, "angle", ModelSpec::make(3, {0, 1, 2}, ModelSpec::Order::quadratic));
   // Term order of ModelSpec::make: 1, X2, X4, X5, X2X4, X2X5, X4X5, X2^2, X4^2, X5^2 -- the
@@ -177,7 +177,7 @@ TEST(PaperEquation12, CodedCoefficients) {
   }
 }
 
-TEST(PaperTable8, CompositeAnova) {
+TEST(CalibrationPaperTable8, CompositeAnova) {
   const Design d = paper_ccd(rotatable_alpha(3));
   const LinearModelFit fit(d, "angle", ModelSpec::make(3, {0, 1, 2}, ModelSpec::Order::quadratic));
   struct Row { const char* src; double ss; int ss_dec; double df; double ms; int ms_dec; double f; int f_dec; double p; int p_dec; };

@@ -19,7 +19,7 @@ bool is_png(const std::filesystem::path& p) {
 }
 }  // namespace
 
-TEST(Plots, ParetoAndContour) {
+TEST(CalibrationPlots, ParetoAndContour) {
   Design d = central_composite({{"mu", "-", 0.05, 0.2}, {"gamma", "J/m^2", 1, 5}}, CompositeType::inscribed, 4);
   evaluate(d, "angle", "deg", [](const RunPoint& p) {
     return 30 + 20 * p.value("mu") + p.value("gamma") - 0.1 * p.value("gamma") * p.value("gamma") +
