@@ -299,6 +299,8 @@ struct BulletBackend::Impl {
   }
 
   void body_body(std::size_t a, std::size_t b, const btCollisionObject* ob) {
+    // Two bodies that cannot move (fixed or prescribed) exchange no forces worth computing.
+    if (world.motion_[a] != BodyMotion::free && world.motion_[b] != BodyMotion::free) return;
     const int ia = static_cast<int>(a), ib = static_cast<int>(b);
     const std::size_t a0 = world.first_sphere(ia), na = world.sphere_count(ia);
     const std::size_t b0 = world.first_sphere(ib), nb = world.sphere_count(ib);

@@ -153,17 +153,21 @@ void World::initialize() {
     has_law_[pair_index(a, b)] = has_law_[pair_index(b, a)] = 1;
   }
   // Every pair of types that can meet needs its interaction.
-  std::set<int> body_types(type_.begin(), type_.end()), wall_types;
+  // Types of bodies that can move; fixed and prescribed bodies meet only free ones.
+  std::set<int> body_types, all_body_types(type_.begin(), type_.end()), wall_types;
+  for (std::size_t b = 0; b < type_.size(); ++b) {
+    if (motion_[b] == BodyMotion::free) body_types.insert(type_[b]);
+  }
   for (const WallDef& w : walls_) wall_types.insert(w.type);
   for (int t : body_types) {
     if (t < 0 || static_cast<std::size_t>(t) >= nt) {
       problems.push_back("a body has unknown type " + std::to_string(t));
       continue;
     }
-    for (int u : body_types) {
+    for (int u : all_body_types) {
       // A type meets itself only if it has two bodies.
       const bool can_meet = u != t || std::count(type_.begin(), type_.end(), t) > 1;
-      if (can_meet && u >= 0 && static_cast<std::size_t>(u) < nt && u >= t &&
+      if (can_meet && u >= 0 && static_cast<std::size_t>(u) < nt &&
           !has_law_[pair_index(t, u)]) {
         problems.push_back("no interaction given for " + type_names_[t] + "-" + type_names_[u]);
       }

@@ -1,1 +1,2 @@
 seedsim_add_test(test_impact LABEL physics SOURCES test_impact.cpp LIBS seedsim_engine)
+seedsim_add_test(test_bodies LABEL physics SOURCES test_bodies.cpp LIBS seedsim_engine)
