@@ -1,6 +1,7 @@
 #include "laws/parameters.h"
 
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <numbers>
 
@@ -30,10 +31,26 @@ const char* to_string(TangentialSpring m) {
 }
 
 namespace {
+// %g, not std::to_string: 1e-7 must not print as "0.000000" in a message about that value.
+std::string show(double value) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.6g", value);
+  return buf;
+}
+
 void need(bool ok, const std::string& key, const char* field, double value, const char* rule,
           std::vector<std::string>& problems) {
   if (ok && std::isfinite(value)) return;
-  problems.push_back(key + "." + field + " = " + std::to_string(value) + ": must be " + rule);
+  problems.push_back(key + "." + field + " = " + show(value) + ": must be " + rule);
+}
+
+// An EEPA-only key given a non-default value under another normal law would be silently ignored.
+void eepa_only(double value, double default_value, const std::string& key, const char* field,
+               NormalModel normal, std::vector<std::string>& problems) {
+  if (value == default_value) return;
+  problems.push_back(key + "." + field + " = " + show(value) + ": belongs to the EEPA law and "
+                     "cannot be used with " + to_string(normal) + " (set normal = eepa, or "
+                     "remove it)");
 }
 }  // namespace
 
@@ -54,14 +71,20 @@ void validate(const Interaction& p, const std::string& key, std::vector<std::str
   need(p.rolling_damping_ratio >= 0.0, key, "rolling_damping_ratio", p.rolling_damping_ratio,
        ">= 0", problems);
   if (p.normal != NormalModel::eepa) {
-    const bool eepa_only_set = p.pull_off_force != 0.0 || p.surface_energy != 0.0 ||
-                               p.plasticity_ratio != 0.0 || p.k1_direct != 0.0 ||
-                               p.k_adh_direct != 0.0;
-    if (eepa_only_set) {
-      problems.push_back(key +
-                         ": pull_off_force, surface_energy, plasticity_ratio, k1 and k_adh "
-                         "belong to the EEPA law; they cannot be used with hertz-mindlin");
-    }
+    // One message per key actually set, naming it (a first version listed all five keys in one
+    // sentence whichever was set, and let the exponents and m_t through silently).
+    const Interaction d;  // the defaults
+    eepa_only(p.pull_off_force, d.pull_off_force, key, "pull_off_force", p.normal, problems);
+    eepa_only(p.surface_energy, d.surface_energy, key, "surface_energy", p.normal, problems);
+    eepa_only(p.plasticity_ratio, d.plasticity_ratio, key, "plasticity_ratio", p.normal,
+              problems);
+    eepa_only(p.slope_exponent, d.slope_exponent, key, "slope_exponent", p.normal, problems);
+    eepa_only(p.tensile_exponent, d.tensile_exponent, key, "tensile_exponent", p.normal,
+              problems);
+    eepa_only(p.tangential_multiplier, d.tangential_multiplier, key, "tangential_multiplier",
+              p.normal, problems);
+    eepa_only(p.k1_direct, d.k1_direct, key, "k1", p.normal, problems);
+    eepa_only(p.k_adh_direct, d.k_adh_direct, key, "k_adh", p.normal, problems);
     return;
   }
   need(p.pull_off_force <= 0.0, key, "pull_off_force", p.pull_off_force,
@@ -77,6 +100,12 @@ void validate(const Interaction& p, const std::string& key, std::vector<std::str
        problems);
   need(p.k_adh_direct >= 0.0, key, "k_adh", p.k_adh_direct,
        ">= 0 (0 = derive from the surface energy)", problems);
+  if (p.k_adh_direct > 0.0 && p.surface_energy > 0.0) {
+    // eepa_adhesive_stiffness would silently ignore the surface energy.
+    problems.push_back(key + ".k_adh = " + show(p.k_adh_direct) + " and " + key +
+                       ".surface_energy = " + show(p.surface_energy) +
+                       ": give one or the other (k_adh replaces the surface energy)");
+  }
 }
 
 double effective_youngs_modulus(const Material& a, const Material& b) {

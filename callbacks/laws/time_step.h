@@ -7,7 +7,7 @@ namespace seedsim::law {
 double rayleigh_time_step(double radius, double density, double shear_modulus, double poisson);
 
 /// Hertz contact duration of a sphere pair at normal impact speed v (Johnson 1985):
-/// t_c = 2.94392 delta_max / v with delta_max = (15 m* v^2 / (16 E* sqrt(R*)))^(2/5).
+/// t_c = 2.9432752 delta_max / v with delta_max = (15 m* v^2 / (16 E* sqrt(R*)))^(2/5).
 double hertz_contact_time(double e_star, double r_star, double m_star, double v);
 /// Maximum overlap of that impact (unit: m).
 double hertz_max_overlap(double e_star, double r_star, double m_star, double v);

@@ -1,4 +1,5 @@
 # Unit tier: no Bullet, milliseconds each (ctest -L unit).
 seedsim_add_test(test_laws LABEL unit
-  SOURCES test_law_hertz.cpp test_law_eepa.cpp test_law_energy.cpp
+  SOURCES test_law_hertz.cpp test_law_eepa.cpp test_law_energy.cpp test_law_tangential.cpp
+    test_law_validate.cpp test_law_impact.cpp
   LIBS seedsim_laws)
