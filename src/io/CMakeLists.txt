@@ -6,6 +6,8 @@ add_library(seedsim_io STATIC
   xdmf.cpp
   trajectory_writer.cpp
   trajectory_reader.cpp
+  plot.cpp
+  csv.cpp
 )
 target_link_libraries(seedsim_io
   PUBLIC seedsim_common Eigen3::Eigen nlohmann_json::nlohmann_json
