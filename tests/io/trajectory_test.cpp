@@ -239,6 +239,12 @@ TEST(TrajectoryWriter, PartialFrameIsIgnoredAndTruncatedOnResume) {
   EXPECT_EQ(dims[0], 4u);  // the stale rows were dropped
   H5Sclose(space);
   H5Dclose(ds);
+  // The commit write is atomic only if the counter's 8 bytes do not straddle a page.
+  const hid_t counter = H5Dopen2(file, "/frames/frame_count", H5P_DEFAULT);
+  const haddr_t offset = H5Dget_offset(counter);
+  EXPECT_NE(offset, HADDR_UNDEF);
+  EXPECT_EQ(offset % 8, 0u);
+  H5Dclose(counter);
   H5Fclose(file);
 }
 
