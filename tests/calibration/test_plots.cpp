@@ -10,6 +10,12 @@
 
 using namespace seedsim::calibration;
 
+// fontconfig (under cairo's toy text API) keeps its font cache in process-global allocations
+// that it never frees; LeakSanitizer reports them at exit in the sanitizer CI job. They are
+// not ours and not growing, so they are suppressed here, for this test binary only.
+extern "C" const char* __lsan_default_suppressions();
+extern "C" const char* __lsan_default_suppressions() { return "leak:libfontconfig.so\n"; }
+
 namespace {
 bool is_png(const std::filesystem::path& p) {
   std::ifstream in(p, std::ios::binary);
