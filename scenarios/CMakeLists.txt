@@ -1,0 +1,2 @@
+add_subdirectory(settle)
+add_subdirectory(rig)

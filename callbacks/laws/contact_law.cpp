@@ -23,21 +23,24 @@ ContactResult evaluate_contact(const PairLaw& law, const ContactGeometry& g, Con
   // 1. normal spring
   NormalResult nr;
   double slope_exponent = 1.5;
-  double f_at_touch = 0.0;
+  double virgin_work = 0.0;  // integral of the virgin branch from 0 to delta (first step only)
   if (p.normal == NormalModel::eepa) {
     const EepaConstants c = eepa_constants(p, law.e_star, g.radius_eff);
     nr = eepa_normal(c, delta, h);
     slope_exponent = c.n;
-    f_at_touch = c.f0;
+    virgin_work = c.f0 * delta + c.k1 * std::pow(delta, c.n + 1.0) / (c.n + 1.0);
   } else {
     nr = hertz_normal(law.e_star, g.radius_eff, delta);
     h.delta_prev = delta;
     h.delta_max = std::max(h.delta_max, delta);
+    virgin_work = nr.stored;
   }
-  // Work on the spring by the trapezoid rule over this step's overlap change; a new contact
-  // starts from the force at first touch (f0 for EEPA, 0 for Hertz) at zero overlap.
-  const double f_prev = first_step ? f_at_touch : h.f_hys_prev;
-  const double work = 0.5 * (f_prev + nr.f_spring) * (delta - d_prev);
+  // Work on the spring: by the trapezoid rule over this step's overlap change, except in the
+  // step a contact is born, where the overlap grew from 0 on the virgin branch within the step
+  // and the exact integral is known (a trapezoid from zero force would book 0.1 k delta^2.5 of
+  // phantom Hertz hysteresis per new contact).
+  const double work = first_step ? virgin_work
+                                 : 0.5 * (h.f_hys_prev + nr.f_spring) * (delta - d_prev);
   r.energy.hysteresis = work - (nr.stored - (first_step ? 0.0 : h.normal_stored_prev));
 
   // 2. normal damping
