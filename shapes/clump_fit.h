@@ -39,7 +39,11 @@ struct FitOptions {
   int fit_samples = 3000;                   ///< mesh-surface points the optimiser fits to
   /// How far a sphere may reach outside the mesh, as a fraction of the mesh's smallest
   /// bounding-box extent (optimized method only; the baselines are inscribed by construction).
-  double protrusion_fraction = 0.01;
+  /// Why not 0: spheres strictly inside a surface leave a gap between neighbours on every face,
+  /// so the union falls short of the mesh volume (-17 % for the horse-tooth seed at N = 20);
+  /// a bulge of 4 % of the thickness (0.19 mm on a 4.83 mm seed) lets the bumps above the
+  /// surface balance the gaps below it (-2 %). Set 0 for inscribed clumps (README table).
+  double protrusion_fraction = 0.04;
   int edt_voxels = 64;                      ///< voxels along the longest axis (edt_greedy)
   double edt_overlap = 0.5;                 ///< fraction of each radius left out of the core
   int max_iterations = 400;                 ///< Levenberg-Marquardt iterations per round
