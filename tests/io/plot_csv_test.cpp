@@ -11,6 +11,10 @@
 #include "io/plot.h"
 #include "test_frames.h"
 
+// fontconfig (used by cairo's toy font API) keeps its font caches for the life of the process
+// and never frees them; LeakSanitizer would report them at exit. They are not our leaks.
+extern "C" const char* __lsan_default_suppressions() { return "leak:libfontconfig.so\n"; }
+
 namespace seedsim::io {
 namespace {
 
