@@ -21,11 +21,21 @@ constexpr int kKindBody = 0;
 constexpr int kKindWall = 1;
 constexpr int kCylinderSegments = 96;
 
-btVector3 bt(const Vec3& v) { return btVector3(v.x(), v.y(), v.z()); }
-Vec3 ei(const btVector3& v) { return Vec3(v.x(), v.y(), v.z()); }
-btQuaternion bt(const Quat& q) { return btQuaternion(q.x(), q.y(), q.z(), q.w()); }
-Quat ei(const btQuaternion& q) { return Quat(q.w(), q.x(), q.y(), q.z()); }
-btTransform bt(const Vec3& x, const Quat& q) { return btTransform(bt(q), bt(x)); }
+btVector3 bt(const Vec3& v) {
+  return btVector3(v.x(), v.y(), v.z());
+}
+Vec3 ei(const btVector3& v) {
+  return Vec3(v.x(), v.y(), v.z());
+}
+btQuaternion bt(const Quat& q) {
+  return btQuaternion(q.x(), q.y(), q.z(), q.w());
+}
+Quat ei(const btQuaternion& q) {
+  return Quat(q.w(), q.x(), q.y(), q.z());
+}
+btTransform bt(const Vec3& x, const Quat& q) {
+  return btTransform(bt(q), bt(x));
+}
 
 /// Pose-following motion state for kinematic objects in Bullet mode.
 struct PoseMotionState : btMotionState {
@@ -56,8 +66,8 @@ struct BulletBackend::Impl {
   std::vector<std::unique_ptr<btCollisionObject>> body_objects;
   std::vector<std::unique_ptr<btCollisionObject>> wall_objects;
   std::vector<std::unique_ptr<PoseMotionState>> motion_states;
-  std::vector<PoseMotionState*> wall_states;  // bullet mode, kinematic walls
-  std::vector<PoseMotionState*> body_states;  // bullet mode, prescribed bodies
+  std::vector<PoseMotionState*> wall_states;          // bullet mode, kinematic walls
+  std::vector<PoseMotionState*> body_states;          // bullet mode, prescribed bodies
   std::vector<std::vector<Vec3>> wall_mesh_vertices;  // mesh walls and cylinders (bullet mode)
   double padding = 0.0;
 
@@ -133,7 +143,8 @@ struct BulletBackend::Impl {
 
   void build() {
     double r_min = 1e300;
-    for (std::size_t s = 0; s < world.sphere_count(); ++s) r_min = std::min(r_min, world.sphere_radius(s));
+    for (std::size_t s = 0; s < world.sphere_count(); ++s)
+      r_min = std::min(r_min, world.sphere_radius(s));
     if (world.sphere_count() == 0) r_min = 1e-3;
     padding = world.config().broadphase_padding * r_min;
     config = std::make_unique<btDefaultCollisionConfiguration>();
@@ -143,8 +154,8 @@ struct BulletBackend::Impl {
       auto d = std::make_unique<DemDispatcher>(config.get(), this);
       d->setNearCallback(&Impl::near_callback);
       dispatcher = std::move(d);
-      collision_world = std::make_unique<btCollisionWorld>(dispatcher.get(), broadphase.get(),
-                                                           config.get());
+      collision_world =
+          std::make_unique<btCollisionWorld>(dispatcher.get(), broadphase.get(), config.get());
     } else {
       dispatcher = std::make_unique<btCollisionDispatcher>(config.get());
       solver = std::make_unique<btSequentialImpulseConstraintSolver>();
@@ -175,8 +186,8 @@ struct BulletBackend::Impl {
     } else {
       const bool free = world.motion_[b] == BodyMotion::free;
       const double m = free ? world.mass_[b] : 0.0;
-      btRigidBody::btRigidBodyConstructionInfo info(m, nullptr, shape,
-                                                    free ? bt(world.inertia_[b]) : btVector3(0, 0, 0));
+      btRigidBody::btRigidBodyConstructionInfo info(
+          m, nullptr, shape, free ? bt(world.inertia_[b]) : btVector3(0, 0, 0));
       info.m_startWorldTransform = t;
       auto rb = std::make_unique<btRigidBody>(info);
       rb->setLinearVelocity(bt(world.v_[b]));
@@ -253,7 +264,8 @@ struct BulletBackend::Impl {
     wall_objects.push_back(std::move(obj));
   }
 
-  // ---- DEM mode: the near callback ---------------------------------------------------------------
+  // ---- DEM mode: the near callback
+  // ---------------------------------------------------------------
   static void near_callback(btBroadphasePair& pair, btCollisionDispatcher& dispatcher,
                             const btDispatcherInfo& /*info*/) {
     Impl* self = static_cast<DemDispatcher&>(dispatcher).impl;
@@ -270,7 +282,10 @@ struct BulletBackend::Impl {
       std::size_t a = static_cast<std::size_t>(o0->getUserIndex());
       std::size_t b = static_cast<std::size_t>(o1->getUserIndex());
       const btCollisionObject* ob = o1;
-      if (a > b) { std::swap(a, b); ob = o0; }
+      if (a > b) {
+        std::swap(a, b);
+        ob = o0;
+      }
       self->body_body(a, b, ob);
     }
   }
@@ -288,8 +303,10 @@ struct BulletBackend::Impl {
     RawContact c;
     const std::size_t a = static_cast<std::size_t>(world.sphere_body_[sa]);
     const std::size_t b = static_cast<std::size_t>(world.sphere_body_[sb]);
-    c.key = {static_cast<std::uint32_t>(a), static_cast<std::uint32_t>(sa - world.first_sphere(static_cast<int>(a))),
-             static_cast<std::uint32_t>(b), static_cast<std::uint32_t>(sb - world.first_sphere(static_cast<int>(b)))};
+    c.key = {static_cast<std::uint32_t>(a),
+             static_cast<std::uint32_t>(sa - world.first_sphere(static_cast<int>(a))),
+             static_cast<std::uint32_t>(b),
+             static_cast<std::uint32_t>(sb - world.first_sphere(static_cast<int>(b)))};
     c.normal = d / dist;
     c.overlap = rs - dist;
     c.point = ca + (ra - 0.5 * c.overlap) * c.normal;
@@ -351,10 +368,17 @@ struct BulletBackend::Impl {
       }
       SurfacePoint sp;
       switch (def.kind) {
-        case WallKind::plane: sp = closest_on_plane(local); break;
-        case WallKind::box: sp = closest_on_box(def.half_extents, local); break;
-        case WallKind::cylinder: sp = closest_on_cylinder(def.radius, def.height, local); break;
-        case WallKind::mesh: break;
+        case WallKind::plane:
+          sp = closest_on_plane(local);
+          break;
+        case WallKind::box:
+          sp = closest_on_box(def.half_extents, local);
+          break;
+        case WallKind::cylinder:
+          sp = closest_on_cylinder(def.radius, def.height, local);
+          break;
+        case WallKind::mesh:
+          break;
       }
       report_wall(b, k, w, 0, pose, local, sp, r);
     }
@@ -436,7 +460,8 @@ struct BulletBackend::Impl {
     collision_world->performDiscreteCollisionDetection();
   }
 
-  // ---- Bullet mode -------------------------------------------------------------------------------
+  // ---- Bullet mode
+  // -------------------------------------------------------------------------------
   static bool contact_added(btManifoldPoint& cp, const btCollisionObjectWrapper* w0, int, int,
                             const btCollisionObjectWrapper* w1, int, int) {
     const btCollisionObject* o0 = w0->getCollisionObject();
@@ -444,8 +469,9 @@ struct BulletBackend::Impl {
     auto* self = static_cast<Impl*>(o0->getUserPointer());
     if (!self) return false;
     auto type_of = [&](const btCollisionObject* o) {
-      return o->getUserIndex2() == kKindWall ? self->world.walls_[static_cast<std::size_t>(o->getUserIndex())].type
-                                             : self->world.type_[static_cast<std::size_t>(o->getUserIndex())];
+      return o->getUserIndex2() == kKindWall
+                 ? self->world.walls_[static_cast<std::size_t>(o->getUserIndex())].type
+                 : self->world.type_[static_cast<std::size_t>(o->getUserIndex())];
     };
     const int ta = type_of(o0), tb = type_of(o1);
     if (!self->world.has_interaction(ta, tb)) return false;
@@ -456,7 +482,8 @@ struct BulletBackend::Impl {
     double radius = 0.0;
     for (const btCollisionObjectWrapper* w : {w0, w1}) {
       if (w->getCollisionShape()->getShapeType() == SPHERE_SHAPE_PROXYTYPE) {
-        radius = std::max(radius, static_cast<const btSphereShape*>(w->getCollisionShape())->getRadius());
+        radius = std::max(radius,
+                          static_cast<const btSphereShape*>(w->getCollisionShape())->getRadius());
       }
     }
     cp.m_combinedRollingFriction = p.rolling_friction * radius;
@@ -511,12 +538,18 @@ BulletBackend::BulletBackend(World& world) : impl_(std::make_unique<Impl>(world)
   impl_->build();
 }
 BulletBackend::~BulletBackend() = default;
-void BulletBackend::detect_contacts() { impl_->detect(); }
-void BulletBackend::step_bullet(double dt) { impl_->step_bullet(dt); }
+void BulletBackend::detect_contacts() {
+  impl_->detect();
+}
+void BulletBackend::step_bullet(double dt) {
+  impl_->step_bullet(dt);
+}
 std::size_t BulletBackend::candidate_pairs() const {
   return static_cast<std::size_t>(
       impl_->broadphase->getOverlappingPairCache()->getNumOverlappingPairs());
 }
-std::size_t BulletBackend::bullet_contact_count() const { return impl_->contact_points(); }
+std::size_t BulletBackend::bullet_contact_count() const {
+  return impl_->contact_points();
+}
 
 }  // namespace seedsim

@@ -15,9 +15,10 @@
 using namespace seedsim;
 
 int main(int argc, char** argv) {
-  CLI::App app{"settle: spheres settling in a 50 mm box under seedsim's DEM contact laws "
-               "(or Bullet's default contacts). Writes <out>/settle.h5 (+ .xdmf for ParaView), "
-               "<out>/settle_energy.png and <out>/settle_summary.json."};
+  CLI::App app{
+      "settle: spheres settling in a 50 mm box under seedsim's DEM contact laws "
+      "(or Bullet's default contacts). Writes <out>/settle.h5 (+ .xdmf for ParaView), "
+      "<out>/settle_energy.png and <out>/settle_summary.json."};
   int layers = 2;
   double duration = 0.2;
   int frames = 50;
@@ -25,7 +26,8 @@ int main(int argc, char** argv) {
   std::string law = "hertz-mindlin";
   std::string mode = "dem";
   bool contacts = false;
-  app.add_option("--layers", layers, "lattice layers of 484 spheres (2 = settle-1k)")->check(CLI::Range(1, 200));
+  app.add_option("--layers", layers, "lattice layers of 484 spheres (2 = settle-1k)")
+      ->check(CLI::Range(1, 200));
   app.add_option("--duration", duration, "simulated time (s)")->check(CLI::PositiveNumber);
   app.add_option("--frames", frames, "frames written to HDF5")->check(CLI::Range(1, 100000));
   app.add_option("--out", out, "output directory");
@@ -44,13 +46,16 @@ int main(int argc, char** argv) {
     w.initialize();
     const long steps = static_cast<long>(std::llround(duration / w.dt()));
     const long every = std::max(1L, steps / frames);
-    std::printf("settle: %zu spheres, %s contacts (%s), dt = %.3g s (%.3f of the Rayleigh step), %ld steps\n",
-                w.sphere_count(), mode.c_str(), law.c_str(), w.dt(), w.dt() / w.rayleigh_time_step(), steps);
+    std::printf(
+        "settle: %zu spheres, %s contacts (%s), dt = %.3g s (%.3f of the Rayleigh step), %ld "
+        "steps\n",
+        w.sphere_count(), mode.c_str(), law.c_str(), w.dt(), w.dt() / w.rayleigh_time_step(),
+        steps);
     const std::filesystem::path h5 = std::filesystem::path(out) / "settle.h5";
     RunWriter writer(h5, w, contacts);
     writer.write_frame(w);
-    io::Series ke{"kinetic", {}, {}}, diss{"dissipated", {}, {}}, pot{"potential - initial", {}, {}},
-        bal{"balance error", {}, {}};
+    io::Series ke{"kinetic", {}, {}}, diss{"dissipated", {}, {}},
+        pot{"potential - initial", {}, {}}, bal{"balance error", {}, {}};
     const double e0 = w.energy().balance(), p0 = w.energy().potential;
     for (long k = 1; k <= steps; ++k) {
       w.step();
@@ -69,7 +74,8 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "\n");
     writer.close();
     io::PlotSpec spec;
-    spec.title = "settle: energy of " + std::to_string(w.sphere_count()) + " spheres (" + law + ", " + mode + ")";
+    spec.title = "settle: energy of " + std::to_string(w.sphere_count()) + " spheres (" + law +
+                 ", " + mode + ")";
     spec.x_label = "time (s)";
     spec.y_label = "energy (uJ)";
     spec.series = {ke, diss, pot, bal};
@@ -84,16 +90,23 @@ int main(int argc, char** argv) {
     j["simulated_time_s"] = w.time();
     j["final_kinetic_energy_J"] = e.kinetic;
     j["mean_height_m"] = mean_height(w);
-    j["contacts_per_sphere"] = 2.0 * static_cast<double>(w.contact_count()) / static_cast<double>(w.sphere_count());
+    j["contacts_per_sphere"] =
+        2.0 * static_cast<double>(w.contact_count()) / static_cast<double>(w.sphere_count());
     j["energy_balance_error_J"] = e.balance() - e0;
     j["potential_energy_released_J"] = p0 - e.potential;
-    j["dissipated_J"] = {{"normal_damping", e.normal_damping}, {"tangential_damping", e.tangential_damping},
-                         {"sliding", e.sliding}, {"rolling", e.rolling}, {"hysteresis", e.hysteresis}};
+    j["dissipated_J"] = {{"normal_damping", e.normal_damping},
+                         {"tangential_damping", e.tangential_damping},
+                         {"sliding", e.sliding},
+                         {"rolling", e.rolling},
+                         {"hysteresis", e.hysteresis}};
     std::ofstream(std::filesystem::path(out) / "settle_summary.json") << j.dump(2) << "\n";
-    std::printf("wrote %s (+ .xdmf), %s, %s/settle_summary.json\n", h5.c_str(), png.c_str(), out.c_str());
-    std::printf("final KE %.3e J, mean height %.4f mm, %.2f contacts per sphere, energy balance error %.2e of the potential energy released\n",
-                e.kinetic, mean_height(w) * 1e3, j["contacts_per_sphere"].get<double>(),
-                (e.balance() - e0) / (p0 - e.potential));
+    std::printf("wrote %s (+ .xdmf), %s, %s/settle_summary.json\n", h5.c_str(), png.c_str(),
+                out.c_str());
+    std::printf(
+        "final KE %.3e J, mean height %.4f mm, %.2f contacts per sphere, energy balance error %.2e "
+        "of the potential energy released\n",
+        e.kinetic, mean_height(w) * 1e3, j["contacts_per_sphere"].get<double>(),
+        (e.balance() - e0) / (p0 - e.potential));
     return 0;
   } catch (const std::exception& ex) {
     std::fprintf(stderr, "settle: %s\n", ex.what());

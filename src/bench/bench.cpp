@@ -74,12 +74,15 @@ int main(int argc, char** argv) {
   std::string json_path;
   bool skip_bullet = false;
   bool eepa = true;
-  app.add_option("--layers", layers, "lattice layers: 2 = settle-1k, 22 = settle-10k, 103 = settle-50k")
+  app.add_option("--layers", layers,
+                 "lattice layers: 2 = settle-1k, 22 = settle-10k, 103 = settle-50k")
       ->check(CLI::Range(1, 200));
-  app.add_option("--steps", steps, "time steps of 1e-5 s (benchmark: 20000)")->check(CLI::PositiveNumber);
+  app.add_option("--steps", steps, "time steps of 1e-5 s (benchmark: 20000)")
+      ->check(CLI::PositiveNumber);
   app.add_option("--json", json_path, "also write the figures to this JSON file");
   app.add_flag("--no-bullet", skip_bullet, "skip Bullet's default contacts");
-  app.add_flag("--eepa,!--no-eepa", eepa, "also run EEPA (plasticity 0.5, surface energy 0.5 J/m^2)");
+  app.add_flag("--eepa,!--no-eepa", eepa,
+               "also run EEPA (plasticity 0.5, surface energy 0.5 J/m^2)");
   CLI11_PARSE(app, argc, argv);
 
   SettleCase c;
@@ -93,7 +96,8 @@ int main(int argc, char** argv) {
     e.normal = law::NormalModel::eepa;
     all.push_back(run_case(e, ContactMode::dem, steps, "seedsim EEPA"));
   }
-  if (!skip_bullet) all.push_back(run_case(c, ContactMode::bullet, steps, "Bullet default contacts"));
+  if (!skip_bullet)
+    all.push_back(run_case(c, ContactMode::bullet, steps, "Bullet default contacts"));
 
   std::printf("\n%-26s %8s %10s %14s %8s %12s %10s %8s\n", "case", "spheres", "seconds",
               "sphere-steps/s", "ratio", "contacts/sph", "KE (J)", "z (mm)");
@@ -103,15 +107,16 @@ int main(int argc, char** argv) {
                 f.seconds, f.sphere_steps_per_second(),
                 f.sphere_steps_per_second() / all[0].sphere_steps_per_second(),
                 f.contacts_per_sphere, f.kinetic_energy, f.mean_height * 1e3);
-    j["cases"].push_back({{"name", f.name},
-                          {"spheres", f.spheres},
-                          {"steps", f.steps},
-                          {"seconds", f.seconds},
-                          {"sphere_steps_per_second", f.sphere_steps_per_second()},
-                          {"ratio_to_first", f.sphere_steps_per_second() / all[0].sphere_steps_per_second()},
-                          {"contacts_per_sphere", f.contacts_per_sphere},
-                          {"kinetic_energy_J", f.kinetic_energy},
-                          {"mean_height_m", f.mean_height}});
+    j["cases"].push_back(
+        {{"name", f.name},
+         {"spheres", f.spheres},
+         {"steps", f.steps},
+         {"seconds", f.seconds},
+         {"sphere_steps_per_second", f.sphere_steps_per_second()},
+         {"ratio_to_first", f.sphere_steps_per_second() / all[0].sphere_steps_per_second()},
+         {"contacts_per_sphere", f.contacts_per_sphere},
+         {"kinetic_energy_J", f.kinetic_energy},
+         {"mean_height_m", f.mean_height}});
   }
   std::printf("peak resident memory: %.1f MB\n", peak_rss_mb());
   j["peak_rss_MB"] = peak_rss_mb();

@@ -20,11 +20,11 @@ struct Pose {
 };
 
 struct MotionSegment {
-  double t_start = 0.0;             ///< (unit: s)
-  double t_end = 0.0;               ///< (unit: s)
-  Vec3 velocity{0, 0, 0};           ///< of the pivot (unit: m/s)
-  Vec3 angular_velocity{0, 0, 0};   ///< about the pivot (unit: rad/s)
-  Vec3 pivot{0, 0, 0};              ///< world position of the pivot at t_start (unit: m)
+  double t_start = 0.0;            ///< (unit: s)
+  double t_end = 0.0;              ///< (unit: s)
+  Vec3 velocity{0, 0, 0};          ///< of the pivot (unit: m/s)
+  Vec3 angular_velocity{0, 0, 0};  ///< about the pivot (unit: rad/s)
+  Vec3 pivot{0, 0, 0};             ///< world position of the pivot at t_start (unit: m)
 };
 
 class Motion {

@@ -21,9 +21,12 @@ std::string parameters_json(const World& w) {
       {"eepa_adhesive_reload", "new k2 line through the current point, k_adh frozen"},
       {"normal_damping", "c_n = -p beta sqrt(m* k_tangent), p = 2 sqrt(5/6) (n != 1) or 2"},
       {"tensile_damping_force", "kept (not clipped); contact ends at zero overlap"},
-      {"coulomb_limit", "mu_s times the spring force; EEPA |f_hys + k_adh d^chi - f0|, 0 on the adhesive branch"},
-      {"tangential_stiffness", "HM: 8 G* sqrt(R* delta); EEPA: m_t times that (n != 1) or m_t k1 (n = 1)"},
-      {"rolling_constant_torque", "EDEM standard: -mu_r |f_spring| R_i omega_i/|omega_i|, no-reversal clip"},
+      {"coulomb_limit",
+       "mu_s times the spring force; EEPA |f_hys + k_adh d^chi - f0|, 0 on the adhesive branch"},
+      {"tangential_stiffness",
+       "HM: 8 G* sqrt(R* delta); EEPA: m_t times that (n != 1) or m_t k1 (n = 1)"},
+      {"rolling_constant_torque",
+       "EDEM standard: -mu_r |f_spring| R_i omega_i/|omega_i|, no-reversal clip"},
       {"rolling_epsd", "Ai et al. 2011 type C, k_r = 2.25 k_n mu_r^2 R*^2, k_n tangent stiffness"},
   };
   for (std::size_t t = 0; t < w.type_count(); ++t) {
@@ -158,7 +161,11 @@ void RunWriter::write_frame(const World& w) {
   writer_->append_frame(f);
 }
 
-std::int64_t RunWriter::frames() const { return writer_->frames_written(); }
-void RunWriter::close() { writer_->close(); }
+std::int64_t RunWriter::frames() const {
+  return writer_->frames_written();
+}
+void RunWriter::close() {
+  writer_->close();
+}
 
 }  // namespace seedsim

@@ -7,15 +7,21 @@ namespace seedsim {
 
 const char* to_string(WallKind k) {
   switch (k) {
-    case WallKind::plane: return "plane";
-    case WallKind::box: return "box";
-    case WallKind::cylinder: return "cylinder";
-    case WallKind::mesh: return "mesh";
+    case WallKind::plane:
+      return "plane";
+    case WallKind::box:
+      return "box";
+    case WallKind::cylinder:
+      return "cylinder";
+    case WallKind::mesh:
+      return "mesh";
   }
   return "?";
 }
 
-SurfacePoint closest_on_plane(const Vec3& p) { return {Vec3(p.x(), p.y(), 0.0), p.z(), true}; }
+SurfacePoint closest_on_plane(const Vec3& p) {
+  return {Vec3(p.x(), p.y(), 0.0), p.z(), true};
+}
 
 SurfacePoint closest_on_box(const Vec3& h, const Vec3& p) {
   const Vec3 q = p.cwiseMax(-h).cwiseMin(h);
@@ -25,7 +31,10 @@ SurfacePoint closest_on_box(const Vec3& h, const Vec3& p) {
   double best = h.x() - std::abs(p.x());
   for (int k = 1; k < 3; ++k) {
     const double d = h[k] - std::abs(p[k]);
-    if (d < best) { best = d; axis = k; }
+    if (d < best) {
+      best = d;
+      axis = k;
+    }
   }
   Vec3 out = p;
   out[axis] = p[axis] >= 0 ? h[axis] : -h[axis];

@@ -16,8 +16,8 @@ const char* to_string(WallKind k);
 struct WallDef {
   std::string name;
   WallKind kind = WallKind::plane;
-  int type = 0;        ///< material / interaction type
-  Pose pose;           ///< local frame at t = 0
+  int type = 0;  ///< material / interaction type
+  Pose pose;     ///< local frame at t = 0
   // plane: the local z = 0 plane, particles on the +z side (the normal is local +z).
   // box: solid box of these half extents centred at the local origin (unit: m).
   Vec3 half_extents{0, 0, 0};
@@ -28,7 +28,7 @@ struct WallDef {
   // mesh: triangles in the local frame (unit: m); particles touch either side.
   std::vector<Vec3> vertices;
   std::vector<std::array<int, 3>> triangles;
-  Motion motion;       ///< empty: static
+  Motion motion;  ///< empty: static
 };
 
 /// Closest point on the wall surface (local frame) to a local point; `inside` tells whether
@@ -36,8 +36,8 @@ struct WallDef {
 /// and meshes inside is always false.
 struct SurfacePoint {
   Vec3 point{0, 0, 0};
-  double distance = 0.0;   ///< signed: negative when inside
-  bool on_face = true;     ///< mesh: the closest point is inside a triangle (not edge/vertex)
+  double distance = 0.0;  ///< signed: negative when inside
+  bool on_face = true;    ///< mesh: the closest point is inside a triangle (not edge/vertex)
 };
 SurfacePoint closest_on_plane(const Vec3& p);
 SurfacePoint closest_on_box(const Vec3& half, const Vec3& p);
@@ -47,8 +47,8 @@ SurfacePoint closest_on_triangle(const Vec3& a, const Vec3& b, const Vec3& c, co
 /// Helpers to make common walls.
 WallDef make_plane(const std::string& name, int type, const Vec3& point, const Vec3& normal);
 WallDef make_box(const std::string& name, int type, const Vec3& center, const Vec3& half_extents);
-WallDef make_cylinder(const std::string& name, int type, const Vec3& base_center,
-                      double radius, double height);
+WallDef make_cylinder(const std::string& name, int type, const Vec3& base_center, double radius,
+                      double height);
 /// A rectangle (two triangles) in the plane through `center` with `normal`, as a mesh wall.
 WallDef make_rectangle_mesh(const std::string& name, int type, const Vec3& center,
                             const Vec3& normal, double half_size);

@@ -14,7 +14,9 @@
 
 namespace seedsim {
 
-const char* to_string(ContactMode m) { return m == ContactMode::dem ? "dem" : "bullet"; }
+const char* to_string(ContactMode m) {
+  return m == ContactMode::dem ? "dem" : "bullet";
+}
 
 std::size_t ContactKeyHash::operator()(const ContactKey& k) const noexcept {
   auto mix = [](std::uint64_t x) {  // splitmix64 finaliser
@@ -69,8 +71,8 @@ int World::add_body(const BodyDef& def) {
   // Principal axes: the body frame is turned onto the eigenvectors of the caller's tensor.
   Eigen::Matrix3d inertia = def.inertia;
   if (inertia.isZero() && def.spheres.size() == 1 && def.spheres[0].offset.isZero()) {
-    inertia = Eigen::Matrix3d::Identity() * (0.4 * def.mass * def.spheres[0].radius *
-                                             def.spheres[0].radius);
+    inertia = Eigen::Matrix3d::Identity() *
+              (0.4 * def.mass * def.spheres[0].radius * def.spheres[0].radius);
   }
   const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(0.5 * (inertia + inertia.transpose()));
   Eigen::Matrix3d axes = eig.eigenvectors();
@@ -147,7 +149,8 @@ void World::initialize() {
     }
     const std::string key = type_names_[a] + "_" + type_names_[b];
     law::validate(pending_interactions_[k], key, problems);
-    const law::PairLaw law = law::make_pair_law(pending_interactions_[k], materials_[a], materials_[b]);
+    const law::PairLaw law =
+        law::make_pair_law(pending_interactions_[k], materials_[a], materials_[b]);
     laws_[pair_index(a, b)] = law;
     laws_[pair_index(b, a)] = law;
     has_law_[pair_index(a, b)] = has_law_[pair_index(b, a)] = 1;
@@ -167,8 +170,7 @@ void World::initialize() {
     for (int u : all_body_types) {
       // A type meets itself only if it has two bodies.
       const bool can_meet = u != t || std::count(type_.begin(), type_.end(), t) > 1;
-      if (can_meet && u >= 0 && static_cast<std::size_t>(u) < nt &&
-          !has_law_[pair_index(t, u)]) {
+      if (can_meet && u >= 0 && static_cast<std::size_t>(u) < nt && !has_law_[pair_index(t, u)]) {
         problems.push_back("no interaction given for " + type_names_[t] + "-" + type_names_[u]);
       }
     }
@@ -198,12 +200,16 @@ void World::choose_time_step() {
   for (std::size_t s = 0; s < sphere_radius_.size(); ++s) {
     const law::Material& m = materials_[type_[sphere_body_[s]]];
     if (m.rigid) continue;
-    const double tr = law::rayleigh_time_step(sphere_radius_[s], m.density, m.shear_modulus,
-                                              m.poisson_ratio);
-    if (tr < rayleigh_) { rayleigh_ = tr; worst = s; }
+    const double tr =
+        law::rayleigh_time_step(sphere_radius_[s], m.density, m.shear_modulus, m.poisson_ratio);
+    if (tr < rayleigh_) {
+      rayleigh_ = tr;
+      worst = s;
+    }
   }
   if (!std::isfinite(rayleigh_)) {
-    if (config_.dt <= 0.0) throw ParameterError("dt: no deformable sphere to derive it from; give dt");
+    if (config_.dt <= 0.0)
+      throw ParameterError("dt: no deformable sphere to derive it from; give dt");
     return;
   }
   if (config_.dt <= 0.0) {
@@ -213,10 +219,11 @@ void World::choose_time_step() {
   const double fraction = config_.dt / rayleigh_;
   if (fraction <= config_.max_dt_fraction) return;
   std::ostringstream msg;
-  msg << "dt = " << config_.dt << " s is " << fraction << " of the Rayleigh time step T_R = "
-      << rayleigh_ << " s (sphere radius " << sphere_radius_[worst] << " m, type "
-      << type_names_[type_[sphere_body_[worst]]] << "); the stable limit used is "
-      << config_.max_dt_fraction << " T_R = " << config_.max_dt_fraction * rayleigh_ << " s";
+  msg << "dt = " << config_.dt << " s is " << fraction
+      << " of the Rayleigh time step T_R = " << rayleigh_ << " s (sphere radius "
+      << sphere_radius_[worst] << " m, type " << type_names_[type_[sphere_body_[worst]]]
+      << "); the stable limit used is " << config_.max_dt_fraction
+      << " T_R = " << config_.max_dt_fraction * rayleigh_ << " s";
   if (!config_.allow_unsafe_dt) {
     throw ParameterError(msg.str() + ". Choose a smaller dt or set allow_unsafe_dt.");
   }
@@ -403,8 +410,8 @@ void World::compute_forces() {
     }
     const ContactKey& k = it->first;
     const int tb = k.is_wall() ? walls_[k.wall()].type : type_[k.body_b];
-    const law::EnergyStep e = law::finish_contact(laws_[pair_index(type_[k.body_a], tb)],
-                                                  it->second.history);
+    const law::EnergyStep e =
+        law::finish_contact(laws_[pair_index(type_[k.body_a], tb)], it->second.history);
     tally_.hysteresis += e.hysteresis;
     tally_.sliding += e.sliding;
     tally_.rolling += e.rolling;

@@ -20,9 +20,9 @@
 #include <unordered_map>
 #include <vector>
 
+#include "bullet_glue.h"
 #include "engine/motion.h"
 #include "engine/walls.h"
-#include "bullet_glue.h"
 #include "laws/contact_law.h"
 
 namespace seedsim {
@@ -39,26 +39,26 @@ struct SphereChild {
 
 struct BodyDef {
   std::vector<SphereChild> spheres;
-  double mass = 0.0;                                     ///< (unit: kg)
+  double mass = 0.0;  ///< (unit: kg)
   /// Inertia tensor about the centre of mass in the body frame (unit: kg m^2), as the caller
   /// computed it (from the mesh for a clump). It need not be diagonal: the world diagonalises
   /// it and turns the body frame onto the principal axes. Never Bullet's box estimate.
   Eigen::Matrix3d inertia = Eigen::Matrix3d::Zero();
   int type = 0;
-  Vec3 position{0, 0, 0};                                ///< centre of mass (unit: m)
+  Vec3 position{0, 0, 0};  ///< centre of mass (unit: m)
   Quat orientation = Quat::Identity();
-  Vec3 velocity{0, 0, 0};                                ///< (unit: m/s)
-  Vec3 angular_velocity{0, 0, 0};                        ///< world frame (unit: rad/s)
+  Vec3 velocity{0, 0, 0};          ///< (unit: m/s)
+  Vec3 angular_velocity{0, 0, 0};  ///< world frame (unit: rad/s)
   BodyMotion motion = BodyMotion::free;
-  Motion prescribed;                                     ///< for BodyMotion::prescribed
+  Motion prescribed;  ///< for BodyMotion::prescribed
 };
 
 /// A solid sphere body of this radius, density and material type.
 BodyDef sphere_body(double radius, double density, int type, const Vec3& position);
 
 struct WorldConfig {
-  double dt = 0.0;                 ///< 0: use default_dt_fraction of the Rayleigh step (s)
-  Vec3 gravity{0, 0, -9.81};       ///< (unit: m/s^2)
+  double dt = 0.0;            ///< 0: use default_dt_fraction of the Rayleigh step (s)
+  Vec3 gravity{0, 0, -9.81};  ///< (unit: m/s^2)
   ContactMode mode = ContactMode::dem;
   double default_dt_fraction = 0.2;  ///< EDEM's recommendation for dense packings
   double max_dt_fraction = 0.4;      ///< refuse larger steps (EDEM's upper "normal" bound)
@@ -67,14 +67,14 @@ struct WorldConfig {
   /// (gDbvtMargin 0.05 m, gContactBreakingThreshold 0.02 m) are set for metre-sized bodies
   /// and make every millimetre sphere a candidate of every other.
   double broadphase_padding = 0.05;
-  bool record_contacts = true;       ///< keep the per-step contact list for output
+  bool record_contacts = true;  ///< keep the per-step contact list for output
 };
 
 /// Energy bookkeeping of the whole world (unit: J). Everything but `kinetic`, `potential` and
 /// the stored terms is cumulative since the start.
 struct EnergyTally {
   double kinetic = 0.0;
-  double potential = 0.0;          ///< gravity, -m g.x summed over free bodies
+  double potential = 0.0;  ///< gravity, -m g.x summed over free bodies
   double stored_normal = 0.0;
   double stored_tangential = 0.0;
   double stored_rolling = 0.0;
@@ -82,15 +82,15 @@ struct EnergyTally {
   double tangential_damping = 0.0;
   double sliding = 0.0;
   double rolling = 0.0;
-  double hysteresis = 0.0;         ///< EEPA plastic + adhesive loss
-  double boundary_work = 0.0;      ///< work done on the bodies by walls and prescribed bodies
+  double hysteresis = 0.0;     ///< EEPA plastic + adhesive loss
+  double boundary_work = 0.0;  ///< work done on the bodies by walls and prescribed bodies
   double dissipated() const {
     return normal_damping + tangential_damping + sliding + rolling + hysteresis;
   }
   /// Conserved: kinetic + potential + stored + dissipated - boundary_work.
   double balance() const {
-    return kinetic + potential + stored_normal + stored_tangential + stored_rolling +
-           dissipated() - boundary_work;
+    return kinetic + potential + stored_normal + stored_tangential + stored_rolling + dissipated() -
+           boundary_work;
   }
 };
 
@@ -164,8 +164,8 @@ class World {
   const Quat& orientation(int b) const { return q_[b]; }
   const Vec3& velocity(int b) const { return v_[b]; }
   const Vec3& angular_velocity(int b) const { return w_[b]; }
-  const Vec3& force(int b) const { return f_[b]; }    ///< last step's total force (N)
-  const Vec3& torque(int b) const { return t_[b]; }   ///< last step's total torque (N m)
+  const Vec3& force(int b) const { return f_[b]; }   ///< last step's total force (N)
+  const Vec3& torque(int b) const { return t_[b]; }  ///< last step's total torque (N m)
   double mass(int b) const { return mass_[b]; }
   const Vec3& principal_moments(int b) const { return inertia_[b]; }
   int body_type(int b) const { return type_[b]; }

@@ -58,8 +58,9 @@ TEST(Clump, RestsOnPlateWithEveryChildContact) {
   EXPECT_EQ(w.contact_count(), 10u) << "every child sphere touches the plate";
   double fn = 0.0;
   for (const ContactRecord& c : w.contacts()) fn += c.normal_force;
-  std::printf("clump on plate: %zu contacts, sum of normal forces / weight - 1 = %.3e, |v| = %.3e\n",
-              w.contact_count(), fn / weight - 1, w.velocity(0).norm());
+  std::printf(
+      "clump on plate: %zu contacts, sum of normal forces / weight - 1 = %.3e, |v| = %.3e\n",
+      w.contact_count(), fn / weight - 1, w.velocity(0).norm());
   EXPECT_NEAR(fn / weight, 1.0, 0.005);
 }
 
@@ -212,8 +213,8 @@ TEST(Broadphase, CandidatePairsNearTrueAabbOverlaps) {
     }
   }
   const std::size_t candidates = w.candidate_pair_count();
-  std::printf("broadphase: %zu candidate pairs, %zu true AABB overlaps (ratio %.3f)\n",
-              candidates, truth, static_cast<double>(candidates) / truth);
+  std::printf("broadphase: %zu candidate pairs, %zu true AABB overlaps (ratio %.3f)\n", candidates,
+              truth, static_cast<double>(candidates) / truth);
   EXPECT_GE(candidates, truth);
   EXPECT_LE(candidates, 2 * truth);
   // Face neighbours overlap by 0.1 mm: (24*20*20) + 2 (25*19*20) contacts, found exactly.
@@ -236,7 +237,8 @@ std::vector<Vec3> three_body_run(const Eigen::Matrix3d& rot, bool reversed) {
   const double r = 1e-3;
   std::vector<BodyDef> defs;
   for (int i = 0; i < 3; ++i) {
-    BodyDef b = sphere_body(r * (1 + 0.2 * i), 2600, t, rot * Vec3(i * 2.1e-3, 0.3e-3 * i, 0.1e-3 * i * i));
+    BodyDef b =
+        sphere_body(r * (1 + 0.2 * i), 2600, t, rot * Vec3(i * 2.1e-3, 0.3e-3 * i, 0.1e-3 * i * i));
     b.velocity = rot * Vec3(i == 0 ? 0.3 : -0.1 * i, 0.02 * i, -0.05);
     b.angular_velocity = rot * Vec3(10.0 * i, -5.0, 3.0);
     defs.push_back(b);
@@ -258,8 +260,7 @@ TEST(Objectivity, BodyOrderDoesNotChangeTheResult) {
 }
 
 TEST(Objectivity, RotatedWorldGivesRotatedResult) {
-  const Eigen::Matrix3d rot =
-      Eigen::AngleAxisd(0.7, Vec3(1, 2, 3).normalized()).toRotationMatrix();
+  const Eigen::Matrix3d rot = Eigen::AngleAxisd(0.7, Vec3(1, 2, 3).normalized()).toRotationMatrix();
   const auto a = three_body_run(Eigen::Matrix3d::Identity(), false);
   const auto b = three_body_run(rot, false);
   for (int i = 0; i < 3; ++i) EXPECT_LT((rot * a[i] - b[i]).norm(), 1e-11) << "body " << i;

@@ -4,8 +4,8 @@
 
 #include <cmath>
 
-#include "fixtures.h"
 #include "common/error.h"
+#include "fixtures.h"
 #include "laws/time_step.h"
 
 namespace seedsim::test {
@@ -53,10 +53,11 @@ TEST(ChungOoi, Test1GlassSpheresMatchHertz) {
   RecordProperty("delta_max_rel_err", std::to_string(tr.max_overlap / ex.delta_max - 1));
   RecordProperty("f_max_rel_err", std::to_string(tr.max_force / ex.f_max - 1));
   RecordProperty("t_c_rel_err", std::to_string(tr.duration() / ex.t_c - 1));
-  std::printf("T1 glass: delta_max %.5g um (err %.3g%%), F_max %.6g N (err %.3g%%), t_c %.5g us (err %.3g%%)\n",
-              tr.max_overlap * 1e6, 100 * (tr.max_overlap / ex.delta_max - 1), tr.max_force,
-              100 * (tr.max_force / ex.f_max - 1), tr.duration() * 1e6,
-              100 * (tr.duration() / ex.t_c - 1));
+  std::printf(
+      "T1 glass: delta_max %.5g um (err %.3g%%), F_max %.6g N (err %.3g%%), t_c %.5g us (err "
+      "%.3g%%)\n",
+      tr.max_overlap * 1e6, 100 * (tr.max_overlap / ex.delta_max - 1), tr.max_force,
+      100 * (tr.max_force / ex.f_max - 1), tr.duration() * 1e6, 100 * (tr.duration() / ex.t_c - 1));
 }
 
 TEST(ChungOoi, Test1ErrorShrinksWithTimeStep) {
@@ -147,13 +148,13 @@ TEST(Energy, ElasticObliqueCollisionConservesEnergy) {
   w.initialize();
   const double e0 = w.kinetic_energy();
   const Vec3 p0 = w.mass(0) * w.velocity(0) + w.mass(1) * w.velocity(1);
-  const ImpactTrace tr = trace_impact(
-      w, 100000, [&] { return (w.position(1) - w.position(0)).norm() - 1.7 * r; });
+  const ImpactTrace tr =
+      trace_impact(w, 100000, [&] { return (w.position(1) - w.position(0)).norm() - 1.7 * r; });
   ASSERT_GT(tr.t_end, 0);
   const double rel = std::abs(w.kinetic_energy() - e0) / e0;
   const Vec3 p1 = w.mass(0) * w.velocity(0) + w.mass(1) * w.velocity(1);
-  std::printf("elastic oblique collision: relative energy change %.3e, momentum change %.3e\n",
-              rel, (p1 - p0).norm() / p0.norm());
+  std::printf("elastic oblique collision: relative energy change %.3e, momentum change %.3e\n", rel,
+              (p1 - p0).norm() / p0.norm());
   EXPECT_LT(rel, 1e-6);
   EXPECT_LT((p1 - p0).norm(), 1e-12 * (w.mass(0) + w.mass(1)));
 }
