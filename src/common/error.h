@@ -27,11 +27,14 @@ class InputError : public std::runtime_error {
  private:
   static std::string format(const std::filesystem::path& file, std::size_t line,
                             std::size_t column, const std::string& what) {
+    // Built by append(), not operator+ chains: GCC 12 raises a false -Wrestrict on those.
     std::string s = file.string();
-    if (line > 0) s += ":" + std::to_string(line);
-    if (column > 0) s += ":" + std::to_string(column);
-    return s + ": " + what;
+    if (line > 0) s.append(":").append(std::to_string(line));
+    if (column > 0) s.append(":").append(std::to_string(column));
+    s.append(": ").append(what);
+    return s;
   }
+
   std::filesystem::path file_;
   std::size_t line_;
   std::size_t column_;
