@@ -47,7 +47,7 @@ inline std::vector<double> walk(const std::vector<double>& waypoints, double ste
   for (std::size_t w = 1; w < waypoints.size(); ++w) {
     const double a = waypoints[w - 1], b = waypoints[w];
     const int m = std::max(1, static_cast<int>(std::ceil(std::abs(b - a) / step - 1e-9)));
-    for (int k = 1; k <= m; ++k) out.push_back(a + (b - a) * k / m);
+    for (int k = 1; k <= m; ++k) out.push_back(k == m ? b : a + (b - a) * k / m);
   }
   return out;
 }
