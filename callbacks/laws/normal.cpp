@@ -104,12 +104,10 @@ NormalResult eepa_normal(const EepaConstants& c, double delta, ContactHistory& h
   // point: the line a reload would follow (eepa.md 4.6). It is the line the reload step switches
   // to, so the stored energy does not jump there, and it vanishes at separation. Going down the
   // adhesive branch it falls no faster than the work done, so the hysteresis stays >= 0.
-  const double dp_stored = r.branch == Branch::adhesive
-                               ? std::pow(dn + (h.k_adh / c.k2) * dx, 1.0 / c.n)
-                               : h.delta_p;
+  const double dp_stored =
+      r.branch == Branch::adhesive ? std::pow(dn + (h.k_adh / c.k2) * dx, 1.0 / c.n) : h.delta_p;
   r.stored = eepa_stored_energy(c, delta, dp_stored);
-  r.limit_force =
-      r.branch == Branch::adhesive ? 0.0 : std::abs(r.f_spring + h.k_adh * dx - c.f0);
+  r.limit_force = r.branch == Branch::adhesive ? 0.0 : std::abs(r.f_spring + h.k_adh * dx - c.f0);
   return r;
 }
 

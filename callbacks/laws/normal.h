@@ -8,9 +8,9 @@
 namespace seedsim::law {
 
 struct NormalResult {
-  double f_spring = 0.0;     ///< elastic/hysteretic normal force, damping excluded (unit: N)
-  double k_tangent = 0.0;    ///< tangent stiffness dF/d(delta) of the active branch (unit: N/m)
-  double stored = 0.0;       ///< recoverable elastic energy of the spring now (unit: J)
+  double f_spring = 0.0;   ///< elastic/hysteretic normal force, damping excluded (unit: N)
+  double k_tangent = 0.0;  ///< tangent stiffness dF/d(delta) of the active branch (unit: N/m)
+  double stored = 0.0;     ///< recoverable elastic energy of the spring now (unit: J)
   /// The normal force the Coulomb and rolling limits use (unit: N, >= 0). Hertz: f_spring.
   /// EEPA: |f_hys + k_adh delta^chi - f0| off the adhesive branch and 0 on it (Thakur 2014
   /// eq. 13, the paper's eq. 10): adhesion raises the friction a contact can carry.
@@ -23,12 +23,12 @@ NormalResult hertz_normal(double e_star, double r_star, double delta);
 
 /// EEPA constants of one contact (they depend on R* and so on the pair of spheres).
 struct EepaConstants {
-  double k1 = 0.0;        ///< virgin loading stiffness (unit: N/m^n)
-  double k2 = 0.0;        ///< unloading/reloading stiffness k1 / (1 - lambda_p) (unit: N/m^n)
-  double n = 1.5;         ///< slope exponent
-  double chi = 1.5;       ///< tensile exponent
-  double f0 = 0.0;        ///< constant pull-off force, signed (unit: N)
-  double lambda_p = 0.0;  ///< contact plasticity ratio
+  double k1 = 0.0;              ///< virgin loading stiffness (unit: N/m^n)
+  double k2 = 0.0;              ///< unloading/reloading stiffness k1 / (1 - lambda_p) (unit: N/m^n)
+  double n = 1.5;               ///< slope exponent
+  double chi = 1.5;             ///< tensile exponent
+  double f0 = 0.0;              ///< constant pull-off force, signed (unit: N)
+  double lambda_p = 0.0;        ///< contact plasticity ratio
   double surface_energy = 0.0;  ///< Delta gamma (unit: J/m^2)
   double k_adh_direct = 0.0;    ///< > 0: fixed adhesive stiffness (unit: N/m^chi)
   double r_star = 0.0;          ///< R* (unit: m)

@@ -9,23 +9,30 @@ namespace seedsim::law {
 
 const char* to_string(NormalModel m) {
   switch (m) {
-    case NormalModel::hertz_mindlin: return "hertz-mindlin";
-    case NormalModel::eepa: return "eepa";
+    case NormalModel::hertz_mindlin:
+      return "hertz-mindlin";
+    case NormalModel::eepa:
+      return "eepa";
   }
   return "?";
 }
 const char* to_string(RollingModel m) {
   switch (m) {
-    case RollingModel::none: return "none";
-    case RollingModel::constant_torque: return "constant-torque";
-    case RollingModel::epsd: return "epsd";
+    case RollingModel::none:
+      return "none";
+    case RollingModel::constant_torque:
+      return "constant-torque";
+    case RollingModel::epsd:
+      return "epsd";
   }
   return "?";
 }
 const char* to_string(TangentialSpring m) {
   switch (m) {
-    case TangentialSpring::total_displacement: return "total-displacement";
-    case TangentialSpring::incremental_force: return "incremental-force";
+    case TangentialSpring::total_displacement:
+      return "total-displacement";
+    case TangentialSpring::incremental_force:
+      return "incremental-force";
   }
   return "?";
 }
@@ -48,8 +55,11 @@ void need(bool ok, const std::string& key, const char* field, double value, cons
 void eepa_only(double value, double default_value, const std::string& key, const char* field,
                NormalModel normal, std::vector<std::string>& problems) {
   if (value == default_value) return;
-  problems.push_back(key + "." + field + " = " + show(value) + ": belongs to the EEPA law and "
-                     "cannot be used with " + to_string(normal) + " (set normal = eepa, or "
+  problems.push_back(key + "." + field + " = " + show(value) +
+                     ": belongs to the EEPA law and "
+                     "cannot be used with " +
+                     to_string(normal) +
+                     " (set normal = eepa, or "
                      "remove it)");
 }
 }  // namespace
@@ -64,8 +74,8 @@ void validate(const Material& m, const std::string& key, std::vector<std::string
 }
 
 void validate(const Interaction& p, const std::string& key, std::vector<std::string>& problems) {
-  need(p.restitution > 0.0 && p.restitution <= 1.0, key, "restitution", p.restitution,
-       "in (0, 1]", problems);
+  need(p.restitution > 0.0 && p.restitution <= 1.0, key, "restitution", p.restitution, "in (0, 1]",
+       problems);
   need(p.static_friction >= 0.0, key, "static_friction", p.static_friction, ">= 0", problems);
   need(p.rolling_friction >= 0.0, key, "rolling_friction", p.rolling_friction, ">= 0", problems);
   need(p.rolling_damping_ratio >= 0.0, key, "rolling_damping_ratio", p.rolling_damping_ratio,
@@ -76,11 +86,9 @@ void validate(const Interaction& p, const std::string& key, std::vector<std::str
     const Interaction d;  // the defaults
     eepa_only(p.pull_off_force, d.pull_off_force, key, "pull_off_force", p.normal, problems);
     eepa_only(p.surface_energy, d.surface_energy, key, "surface_energy", p.normal, problems);
-    eepa_only(p.plasticity_ratio, d.plasticity_ratio, key, "plasticity_ratio", p.normal,
-              problems);
+    eepa_only(p.plasticity_ratio, d.plasticity_ratio, key, "plasticity_ratio", p.normal, problems);
     eepa_only(p.slope_exponent, d.slope_exponent, key, "slope_exponent", p.normal, problems);
-    eepa_only(p.tensile_exponent, d.tensile_exponent, key, "tensile_exponent", p.normal,
-              problems);
+    eepa_only(p.tensile_exponent, d.tensile_exponent, key, "tensile_exponent", p.normal, problems);
     eepa_only(p.tangential_multiplier, d.tangential_multiplier, key, "tangential_multiplier",
               p.normal, problems);
     eepa_only(p.k1_direct, d.k1_direct, key, "k1", p.normal, problems);
@@ -94,10 +102,9 @@ void validate(const Interaction& p, const std::string& key, std::vector<std::str
        p.plasticity_ratio, "in [0, 1)", problems);
   need(p.slope_exponent > 0.0, key, "slope_exponent", p.slope_exponent, "> 0", problems);
   need(p.tensile_exponent >= 0.0, key, "tensile_exponent", p.tensile_exponent, ">= 0", problems);
-  need(p.tangential_multiplier > 0.0, key, "tangential_multiplier", p.tangential_multiplier,
-       "> 0", problems);
-  need(p.k1_direct >= 0.0, key, "k1", p.k1_direct, ">= 0 (0 = derive from the moduli)",
+  need(p.tangential_multiplier > 0.0, key, "tangential_multiplier", p.tangential_multiplier, "> 0",
        problems);
+  need(p.k1_direct >= 0.0, key, "k1", p.k1_direct, ">= 0 (0 = derive from the moduli)", problems);
   need(p.k_adh_direct >= 0.0, key, "k_adh", p.k_adh_direct,
        ">= 0 (0 = derive from the surface energy)", problems);
   if (p.k_adh_direct > 0.0 && p.surface_energy > 0.0) {

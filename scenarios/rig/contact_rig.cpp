@@ -69,16 +69,17 @@ int main(int argc, char** argv) {
       "  contact_rig --config my_law.toml --png ''   (TOML keys = the option names with _)");
   app.get_formatter()->column_width(38);
 
-  app.add_option("--config", config, "TOML file of parameters; its keys are the long option "
-                                      "names with '_' (path_mm is an array). Flags override it");
+  app.add_option("--config", config,
+                 "TOML file of parameters; its keys are the long option "
+                 "names with '_' (path_mm is an array). Flags override it");
   app.add_option("--law", in.law, "Normal contact law: eepa or hertz-mindlin")
       ->check(CLI::IsMember({"eepa", "hertz-mindlin"}))
       ->capture_default_str();
   app.add_option("--contact", in.contact, "Geometry: sphere-wall or sphere-sphere")
       ->check(CLI::IsMember({"sphere-wall", "sphere-sphere"}))
       ->capture_default_str();
-  auto* e = app.add_option("--youngs-modulus", in.youngs_modulus,
-                           "E of sphere i (unit: Pa)")->capture_default_str();
+  auto* e = app.add_option("--youngs-modulus", in.youngs_modulus, "E of sphere i (unit: Pa)")
+                ->capture_default_str();
   auto* g = app.add_option("--shear-modulus", in.shear_modulus,
                            "G of sphere i (unit: Pa), EDEM's input; replaces E (E = 2G(1+nu))");
   e->excludes(g);
@@ -97,14 +98,15 @@ int main(int argc, char** argv) {
   app.add_option("--radius-j-mm", in.radius_j_mm,
                  "R_j (unit: mm), sphere-sphere only. Default: R_i");
   app.add_option("--plasticity-ratio", in.plasticity_ratio,
-                 "EEPA lambda_p = 1 - k1/k2 (unit: -), in [0, 1)")->capture_default_str();
+                 "EEPA lambda_p = 1 - k1/k2 (unit: -), in [0, 1)")
+      ->capture_default_str();
   app.add_option("--surface-energy", in.surface_energy,
                  "EEPA surface energy Delta-gamma (unit: J/m^2); F_a = 1.5 pi Dg sqrt(2 R* dp)")
       ->capture_default_str();
   app.add_option("--pull-off-force", in.pull_off_force,
-                 "EEPA f0, signed: negative is attractive (unit: N)")->capture_default_str();
-  app.add_option("--slope-exponent", in.slope_exponent, "EEPA n (unit: -)")
+                 "EEPA f0, signed: negative is attractive (unit: N)")
       ->capture_default_str();
+  app.add_option("--slope-exponent", in.slope_exponent, "EEPA n (unit: -)")->capture_default_str();
   app.add_option("--tensile-exponent", in.tensile_exponent, "EEPA chi (unit: -)")
       ->capture_default_str();
   app.add_option("--k1", in.k1,

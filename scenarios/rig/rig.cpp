@@ -38,8 +38,12 @@ std::string with_flag(const std::string& msg) {
   return field + " (" + flag(field) + ")" + msg.substr(eq);
 }
 
-bool is_eepa(const RigInputs& in) { return in.law == "eepa"; }
-bool is_wall(const RigInputs& in) { return in.contact == "sphere-wall"; }
+bool is_eepa(const RigInputs& in) {
+  return in.law == "eepa";
+}
+bool is_wall(const RigInputs& in) {
+  return in.contact == "sphere-wall";
+}
 
 Material material_i(const RigInputs& in) {
   Material m;
@@ -228,8 +232,8 @@ RigResult run(const RigInputs& in) {
   std::ostringstream t;
   if (is_eepa(in)) {
     const auto& c = res.constants;
-    t << "EEPA " << in.contact << ", R* = " << show(res.r_star * 1e3) << " mm: \u03bb\u209a = "
-      << show(c.lambda_p);
+    t << "EEPA " << in.contact << ", R* = " << show(res.r_star * 1e3)
+      << " mm: \u03bb\u209a = " << show(c.lambda_p);
     if (in.k_adh > 0.0) {
       t << ", k_adh = " << show(in.k_adh);
     } else {
@@ -335,14 +339,22 @@ RigInputs load_toml(const std::filesystem::path& file, RigInputs in) {
     double* value;
   };
   const Num nums[] = {
-      {"youngs_modulus", &in.youngs_modulus},   {"shear_modulus", &in.shear_modulus},
-      {"poisson_ratio", &in.poisson_ratio},     {"youngs_modulus_j", &in.youngs_modulus_j},
-      {"shear_modulus_j", &in.shear_modulus_j}, {"poisson_ratio_j", &in.poisson_ratio_j},
-      {"radius_mm", &in.radius_mm},             {"radius_j_mm", &in.radius_j_mm},
-      {"surface_energy", &in.surface_energy},   {"plasticity_ratio", &in.plasticity_ratio},
-      {"pull_off_force", &in.pull_off_force},   {"slope_exponent", &in.slope_exponent},
-      {"tensile_exponent", &in.tensile_exponent}, {"k1", &in.k1},
-      {"k_adh", &in.k_adh},                     {"step_mm", &in.step_mm},
+      {"youngs_modulus", &in.youngs_modulus},
+      {"shear_modulus", &in.shear_modulus},
+      {"poisson_ratio", &in.poisson_ratio},
+      {"youngs_modulus_j", &in.youngs_modulus_j},
+      {"shear_modulus_j", &in.shear_modulus_j},
+      {"poisson_ratio_j", &in.poisson_ratio_j},
+      {"radius_mm", &in.radius_mm},
+      {"radius_j_mm", &in.radius_j_mm},
+      {"surface_energy", &in.surface_energy},
+      {"plasticity_ratio", &in.plasticity_ratio},
+      {"pull_off_force", &in.pull_off_force},
+      {"slope_exponent", &in.slope_exponent},
+      {"tensile_exponent", &in.tensile_exponent},
+      {"k1", &in.k1},
+      {"k_adh", &in.k_adh},
+      {"step_mm", &in.step_mm},
   };
   for (const auto& [k, node] : t) {
     const std::string key(k.str());

@@ -17,7 +17,7 @@ namespace seedsim::rig {
 
 /// What a user gives (CLI flags and TOML keys carry these names, '_' written '-' on the CLI).
 struct RigInputs {
-  std::string law = "eepa";            ///< "eepa" or "hertz-mindlin"
+  std::string law = "eepa";             ///< "eepa" or "hertz-mindlin"
   std::string contact = "sphere-wall";  ///< "sphere-wall" or "sphere-sphere"
   // ---- physical parameters ---------------------------------------------------------------------
   double youngs_modulus = 10e6;  ///< E of sphere i (unit: Pa); ignored if shear_modulus > 0
@@ -27,8 +27,8 @@ struct RigInputs {
   double youngs_modulus_j = std::numeric_limits<double>::quiet_NaN();  ///< (unit: Pa)
   double shear_modulus_j = std::numeric_limits<double>::quiet_NaN();   ///< (unit: Pa)
   double poisson_ratio_j = std::numeric_limits<double>::quiet_NaN();   ///< (unit: -)
-  double radius_mm = 1.0;  ///< R_i (unit: mm)
-  double radius_j_mm = std::numeric_limits<double>::quiet_NaN();  ///< R_j (mm); NaN = R_i
+  double radius_mm = 1.0;                                              ///< R_i (unit: mm)
+  double radius_j_mm = std::numeric_limits<double>::quiet_NaN();       ///< R_j (mm); NaN = R_i
   double surface_energy = 0.0;    ///< Delta gamma (unit: J/m^2)
   double plasticity_ratio = 0.0;  ///< lambda_p (unit: -), in [0, 1)
   double pull_off_force = 0.0;    ///< f0, signed, negative = attractive (unit: N)
@@ -43,8 +43,8 @@ struct RigInputs {
 };
 
 struct RigRow {
-  double overlap = 0.0;     ///< (unit: m)
-  double force = 0.0;       ///< normal spring force, + repulsive (unit: N)
+  double overlap = 0.0;  ///< (unit: m)
+  double force = 0.0;    ///< normal spring force, + repulsive (unit: N)
   law::Branch branch = law::Branch::none;
   double delta_p = 0.0;     ///< plastic overlap (unit: m)
   double k_adh = 0.0;       ///< adhesive stiffness in use (unit: N/m^chi)
@@ -55,10 +55,10 @@ struct RigRow {
 struct RigResult {
   std::vector<RigRow> rows;  ///< one per step; the first is the path's first waypoint
   law::PairLaw law;
-  double r_star = 0.0;            ///< (unit: m)
-  law::EepaConstants constants;   ///< k1, k2, ... (EEPA only)
-  std::string description;        ///< one line of all the parameters, for file headers
-  std::string title;              ///< a short one for the plot
+  double r_star = 0.0;           ///< (unit: m)
+  law::EepaConstants constants;  ///< k1, k2, ... (EEPA only)
+  std::string description;       ///< one line of all the parameters, for file headers
+  std::string title;             ///< a short one for the plot
 };
 
 /// Every problem with the inputs, each naming its parameter; empty when they are usable.

@@ -20,7 +20,9 @@ using test::Sample;
 constexpr double kR = 1e-3;  // sphere on a rigid wall: R* = R
 constexpr double kPi = std::numbers::pi;
 
-double e_star() { return effective_youngs_modulus(test::soft(), test::rigid_wall()); }
+double e_star() {
+  return effective_youngs_modulus(test::soft(), test::rigid_wall());
+}
 
 Interaction eepa(double lambda_p = 0.6, double surface_energy = 5.0, double f0 = -2e-3,
                  double n = 1.5, double chi = 1.5) {
@@ -47,7 +49,7 @@ Adhesion adhesion_closed_form(const EepaConstants& c, double dp) {
 TEST(Eepa, StiffnessesFromModuli) {
   const EepaConstants c = eepa_constants(eepa(), e_star(), kR);
   EXPECT_NEAR(c.k1, 4.0 / 3.0 * (1e7 / 0.91) * std::sqrt(kR), 1e-9 * c.k1);  // Hertz at n = 3/2
-  EXPECT_NEAR(c.k2, c.k1 / 0.4, 1e-12 * c.k2);                              // k1 / (1 - lambda_p)
+  EXPECT_NEAR(c.k2, c.k1 / 0.4, 1e-12 * c.k2);                               // k1 / (1 - lambda_p)
   const EepaConstants lin = eepa_constants(eepa(0.6, 5.0, -2e-3, 1.0, 1.0), e_star(), kR);
   EXPECT_NEAR(lin.k1, 4.0 / 3.0 * (1e7 / 0.91) * kR, 1e-9 * lin.k1);  // (4/3) E* R*^(2-n)
   Interaction direct = eepa();
@@ -140,8 +142,8 @@ TEST(Eepa, AdhesionCapForSmallPlasticOverlapGivesKAdhEqualK2) {
   EXPECT_NEAR(f_lowest, c.f0 - cap, 1e-9 * cap);  // F_a = k2 dp^n / 2
   // Just above and below the uncapped threshold the two formulas agree (k_adh continuous in dp).
   const double thr = 3.0 * kPi * 5.0 * std::sqrt(2.0 * kR) / c.k2;  // F_a = k2 dp^n / 2
-  EXPECT_NEAR(eepa_adhesive_stiffness(c, thr * (1 - 1e-9)), eepa_adhesive_stiffness(c, thr * (1 + 1e-9)),
-              1e-6 * c.k2);
+  EXPECT_NEAR(eepa_adhesive_stiffness(c, thr * (1 - 1e-9)),
+              eepa_adhesive_stiffness(c, thr * (1 + 1e-9)), 1e-6 * c.k2);
   // Capped, chi != n: k_adh = F_a / delta_min^chi with delta_min = 2^(-1/n) dp.
   const EepaConstants c12 = eepa_constants(eepa(0.6, 5.0, -2e-3, 1.5, 1.2), e_star(), kR);
   EXPECT_NEAR(eepa_adhesive_stiffness(c12, dp), cap / std::pow(delta_min, 1.2),

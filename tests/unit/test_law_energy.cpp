@@ -16,7 +16,7 @@ constexpr double kR = 1e-3;
 
 struct Tally {
   double hysteresis = 0.0;
-  double min_step = 0.0;     // most negative single-step hysteresis
+  double min_step = 0.0;  // most negative single-step hysteresis
   double peak_stored = 0.0;
 };
 
@@ -94,7 +94,7 @@ TEST(Energy, EepaNoStepCreatesMoreThanTruncationEnergy) {
   const double dp = std::pow(0.6, 1.0 / 1.5) * dmax;
   const double f_a = 1.5 * std::numbers::pi * 5.0 * std::sqrt(2.0 * kR * dp);
   const double dmin = std::pow(std::pow(dp, 1.5) - f_a / c.k2, 1.0 / 1.5);
-  const std::vector<double> path = {0.0, dmax, 0.5 * (dmin + dp), 0.9 * dmax, 3e-6,
+  const std::vector<double> path = {0.0,        dmax, 0.5 * (dmin + dp), 0.9 * dmax, 3e-6,
                                     1.2 * dmax, 1e-9};
   const double slope = 1.5 * c.k2 * std::sqrt(1.2 * dmax);  // steepest branch on the path
   double worst[2];

@@ -16,7 +16,9 @@ namespace {
 constexpr double kEStar = 2.5e10;  // glass-glass, Chung & Ooi Test 1
 constexpr double kRStar = 5e-3;
 
-double hertz_closed_form(double d) { return 4.0 / 3.0 * kEStar * std::sqrt(kRStar) * std::pow(d, 1.5); }
+double hertz_closed_form(double d) {
+  return 4.0 / 3.0 * kEStar * std::sqrt(kRStar) * std::pow(d, 1.5);
+}
 
 TEST(Hertz, ForceIsFourThirdsEStarSqrtRDeltaToThreeHalves) {
   for (double d : {1e-9, 1e-7, 1e-5, 2.7411e-4, 1e-3}) {

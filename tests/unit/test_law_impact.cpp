@@ -114,9 +114,9 @@ TEST(Impact, ChungOoiTest1GlassPeakValuesConvergeWithTheStep) {
       last[q] = err_cf[q];
     }
     EXPECT_NEAR(x.e_out, 1.0, 1e-3);
-    RecordProperty("steps_" + std::to_string(static_cast<int>(steps)),
-                   std::to_string(err[0]) + " " + std::to_string(err[1]) + " " +
-                       std::to_string(err[2]));
+    RecordProperty(
+        "steps_" + std::to_string(static_cast<int>(steps)),
+        std::to_string(err[0]) + " " + std::to_string(err[1]) + " " + std::to_string(err[2]));
     std::printf(
         "T1 glass %4.0f steps/contact: vs table dmax %.2e Fmax %.2e t_c %.2e; vs closed form "
         "%.2e %.2e %.2e; e_out %.6f\n",
@@ -133,8 +133,7 @@ TEST(TimeStep, RayleighAndHertzDurationAgainstTheTables) {
   const double m = 4.0 / 3.0 * std::numbers::pi * std::pow(2.5e-3, 3) * 4000.0;
   EXPECT_NEAR(hertz_max_overlap(e_star, 2.5e-3, m, 3.9), 8.089e-6, 0.001e-6);
   EXPECT_NEAR(hertz_contact_time(e_star, 2.5e-3, m, 3.9), 6.106e-6, 0.002e-6);
-  EXPECT_NEAR(steps_per_oscillation(1e-3, 1e5, 1e-6), 2.0 * std::numbers::pi * 1e-4 / 1e-6,
-              1e-9);
+  EXPECT_NEAR(steps_per_oscillation(1e-3, 1e5, 1e-6), 2.0 * std::numbers::pi * 1e-4 / 1e-6, 1e-9);
 }
 
 }  // namespace

@@ -24,8 +24,8 @@ ContactGeometry sliding_geometry(const Vec3& v_t, double dt) {
 TEST(Tangential, SticksBelowTheLimitWithForceMinusKtXi) {
   const double k_t = 2e5, dt = 1e-5;
   const Vec3 v(0.01, -0.02, 0.0);
-  for (TangentialSpring form : {TangentialSpring::total_displacement,
-                                TangentialSpring::incremental_force}) {
+  for (TangentialSpring form :
+       {TangentialSpring::total_displacement, TangentialSpring::incremental_force}) {
     Vec3 spring = Vec3::Zero();
     TangentialResult r;
     for (int k = 1; k <= 50; ++k) {
@@ -42,8 +42,8 @@ TEST(Tangential, SticksBelowTheLimitWithForceMinusKtXi) {
 TEST(Tangential, SlidesAtTheLimitAndDissipatesLimitTimesSlip) {
   const double k_t = 2e5, dt = 1e-5, limit = 0.3;
   const Vec3 v(0.03, 0.04, 0.0);  // |v| = 0.05 m/s
-  for (TangentialSpring form : {TangentialSpring::total_displacement,
-                                TangentialSpring::incremental_force}) {
+  for (TangentialSpring form :
+       {TangentialSpring::total_displacement, TangentialSpring::incremental_force}) {
     Vec3 spring = Vec3::Zero();
     double dissipated = 0.0;
     const int steps = 400;  // travel 2e-4 m, elastic part limit / k_t = 1.5e-6 m
@@ -58,9 +58,8 @@ TEST(Tangential, SlidesAtTheLimitAndDissipatesLimitTimesSlip) {
     const double slip = v.norm() * steps * dt - limit / k_t;
     EXPECT_NEAR(dissipated, limit * slip, 1e-9 * limit * slip) << to_string(form);
     // after a slip only the elastic part is kept: the spring holds exactly the limit
-    const double spring_force = form == TangentialSpring::total_displacement
-                                    ? k_t * spring.norm()
-                                    : spring.norm();
+    const double spring_force =
+        form == TangentialSpring::total_displacement ? k_t * spring.norm() : spring.norm();
     EXPECT_NEAR(spring_force, limit, 1e-12);
   }
 }

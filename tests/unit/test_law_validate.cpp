@@ -88,8 +88,8 @@ TEST(Validate, InteractionRangesNameTheKey) {
 }
 
 TEST(Validate, EepaOnlyKeysAreRefusedWithHertzMindlinOneMessageEach) {
-  const char* keys[] = {"pull_off_force", "surface_energy", "plasticity_ratio", "k1", "k_adh",
-                        "slope_exponent", "tangential_multiplier"};
+  const char* keys[] = {"pull_off_force", "surface_energy", "plasticity_ratio",     "k1",
+                        "k_adh",          "slope_exponent", "tangential_multiplier"};
   for (const char* key : keys) {
     Interaction p;  // hertz-mindlin
     const std::string k = key;

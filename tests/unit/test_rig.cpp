@@ -62,8 +62,8 @@ TEST(Rig, CsvOfALoadUnloadReloadPathMatchesTheClosedForms) {
   const RigInputs in = eepa_inputs();
   const RigResult r = run(in);
   const auto file = std::filesystem::temp_directory_path() /
-                    ("seedsim_rig_test_" + std::to_string(::testing::UnitTest::GetInstance()
-                                                               ->random_seed()) + ".csv");
+                    ("seedsim_rig_test_" +
+                     std::to_string(::testing::UnitTest::GetInstance()->random_seed()) + ".csv");
   write_csv(file, r);
   const std::vector<CsvRow> rows = read_csv(file);
   std::filesystem::remove(file);
@@ -114,7 +114,8 @@ TEST(Rig, CsvOfALoadUnloadReloadPathMatchesTheClosedForms) {
   std::size_t peak = 0;
   while (rows[peak].overlap < dmax * (1 - 1e-12)) ++peak;
   const double stored = k2 * ((std::pow(dmax, n + 1) - std::pow(dp, n + 1)) / (n + 1) -
-                              std::pow(dp, n) * (dmax - dp)) + f0 * dmax;
+                              std::pow(dp, n) * (dmax - dp)) +
+                        f0 * dmax;
   EXPECT_NEAR(rows[peak].stored, stored, 1e-9 * std::abs(stored));
 }
 
@@ -136,7 +137,8 @@ TEST(Rig, DirectParametersGiveTheLinearThakurLoop) {
   for (const RigRow& row : r.rows) f_lowest = std::min(f_lowest, row.force);
   EXPECT_NEAR(f_lowest, -1e-4 - 500.0 * dmin, 1e-12);
   EXPECT_NEAR(r.constants.k2, 2e3, 1e-12);
-  // closed cycle: dissipated = loop area = (1/2) k1 dmax^2 - (1/2) k2 (dmax - dp)^2 + (1/2) 500 dmin^2 ... 
+  // closed cycle: dissipated = loop area = (1/2) k1 dmax^2 - (1/2) k2 (dmax - dp)^2 + (1/2) 500
+  // dmin^2 ...
   const double area = 0.5 * 1e3 * 0.16e-6 -
                       (0.5 * 2e3 * (0.4e-3 - 0.2e-3) * (0.4e-3 - 0.2e-3) -
                        0.5 * 2e3 * (0.2e-3 - dmin) * (0.2e-3 - dmin)) +
