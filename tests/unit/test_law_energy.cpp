@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <numbers>
 #include <vector>
 
@@ -77,6 +78,8 @@ TEST(Energy, EepaClosedCycleHysteresisEqualsLoopArea) {
       const double area = loop_area(c, dmax);
       const Tally t = cycle(law, test::walk({0.0, dmax, 1e-9}, dmax / 2000));
       EXPECT_NEAR(t.hysteresis, area, 1e-3 * area) << "chi " << chi << " gamma " << gamma;
+      std::printf("EEPA loop chi %.1f gamma %.0f: tally %.6e J, area %.6e J, rel err %.1e\n", chi,
+                  gamma, t.hysteresis, area, std::abs(t.hysteresis / area - 1));
       EXPECT_GT(t.hysteresis, 0.0);
     }
   }
@@ -118,6 +121,7 @@ TEST(Energy, HertzCycleDissipatesNothing) {
   const Tally t = cycle(law, path, 5e-3);
   EXPECT_NEAR(t.peak_stored, 0.4 * 10697.0 * dmax, 1e-3 * t.peak_stored);
   EXPECT_LT(std::abs(t.hysteresis), 1e-6 * t.peak_stored);
+  std::printf("Hertz cycle: tally / peak stored = %.1e\n", std::abs(t.hysteresis) / t.peak_stored);
 }
 
 }  // namespace
