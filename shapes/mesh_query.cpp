@@ -89,7 +89,10 @@ MeshQuery::MeshQuery(const TriMesh& mesh) : mesh_(mesh) {
       const Eigen::Vector3d e2 = (*v[static_cast<std::size_t>((k + 2) % 3)] - *v[static_cast<std::size_t>(k)]).normalized();
       const double angle = std::acos(std::clamp(e1.dot(e2), -1.0, 1.0));
       vertex_normals_[static_cast<std::size_t>(t[static_cast<std::size_t>(k)])] += angle * face_normals_[f];
-      edge_sum[key(t[static_cast<std::size_t>(k)], t[static_cast<std::size_t>((k + 1) % 3)])] += face_normals_[f];
+      // try_emplace with an explicit zero: Eigen's default constructor leaves values unset.
+      edge_sum.try_emplace(key(t[static_cast<std::size_t>(k)], t[static_cast<std::size_t>((k + 1) % 3)]),
+                           Eigen::Vector3d::Zero())
+          .first->second += face_normals_[f];
     }
   }
   for (std::size_t f = 0; f < nf; ++f) {

@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <fstream>
+#include <vector>
 
 #include "common/error.h"
 #include "shapes/clump.h"
@@ -91,7 +92,19 @@ TEST(ShapesClumpFile, RoundTripIsExact) {
 
 TEST(ShapesClumpFile, ErrorsNameTheLine) {
   // The radius of the second sphere is the last line of the file.
-  const auto neg = edited("neg.clump.toml", "radius = 0.0007", "radius = -0.0007");
+  const auto neg = tmp("neg.clump.toml");
+  write_clump_file(neg, sample_clump());
+  {
+    std::ifstream in(neg);
+    std::string text, line;
+    std::vector<std::string> all;
+    while (std::getline(in, line)) all.push_back(line);
+    ASSERT_EQ(all.back().rfind("radius = ", 0), 0u);
+    all.back() = "radius = -0.0007";
+    for (const auto& l : all) text += l + "\n";
+    in.close();
+    std::ofstream(neg) << text;
+  }
   const std::string e = error_of(neg);
   EXPECT_NE(e.find("spheres[1].radius' must be positive"), std::string::npos) << e;
   std::ifstream in(neg);
