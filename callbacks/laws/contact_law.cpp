@@ -39,16 +39,27 @@ ContactResult evaluate_contact(const PairLaw& law, const ContactGeometry& g, Con
   // step a contact is born, where the overlap grew from 0 on the virgin branch within the step
   // and the exact integral is known (a trapezoid from zero force would book 0.1 k delta^2.5 of
   // phantom Hertz hysteresis per new contact).
-  const double work = first_step ? virgin_work
-                                 : 0.5 * (h.f_hys_prev + nr.f_spring) * (delta - d_prev);
-  r.energy.hysteresis = work - (nr.stored - (first_step ? 0.0 : h.normal_stored_prev));
+  const double v_n = g.velocity.dot(g.normal);
+  if (first_step) {
+    // The contact is born within this step: the exact work along the virgin branch splits into
+    // stored energy and (EEPA) plastic loss; what the Verlet step really did, half the new
+    // force times this step's approach, differs from it by an O(dt) integration residual.
+    r.energy.hysteresis = virgin_work - nr.stored;
+  } else {
+    const double work = 0.5 * (h.f_hys_prev + nr.f_spring) * (delta - d_prev);
+    r.energy.hysteresis = work - (nr.stored - h.normal_stored_prev);
+  }
 
   // 2. normal damping
   const Vec3& n = g.normal;
-  const double v_n = g.velocity.dot(n);
   const double c_n = damping_coefficient(law.beta, g.mass_eff, nr.k_tangent, slope_exponent);
   const double f_damp = c_n * v_n;
-  r.energy.normal_damping = f_damp * v_n * g.dt;
+  // Dissipated by the trapezoid rule over the overlap change, like the spring work above, so
+  // that the tallies match what the Verlet kicks take from the kinetic energy (a one-sided
+  // f_d v_n dt misses ~1 % of it in a settling packing). A new contact starts from zero.
+  r.energy.normal_damping =
+      first_step ? 0.5 * f_damp * v_n * g.dt : 0.5 * (h.f_damp_prev + f_damp) * (delta - d_prev);
+  h.f_damp_prev = f_damp;
   r.f_spring = nr.f_spring;
   r.normal_force = nr.f_spring + f_damp;
   r.k_tangent = nr.k_tangent;
@@ -67,8 +78,8 @@ ContactResult evaluate_contact(const PairLaw& law, const ContactGeometry& g, Con
   }
   const double c_t = damping_coefficient(law.beta, g.mass_eff, k_t, slope_exponent);
   const double limit = p.static_friction * nr.limit_force;
-  const TangentialResult tr = tangential_step(p.tangential_spring, k_t, c_t, limit, g,
-                                              h.tangential_spring);
+  const TangentialResult tr =
+      tangential_step(p.tangential_spring, k_t, c_t, limit, g, h.tangential_spring);
   r.sliding = tr.sliding;
   r.energy.sliding = tr.dissipated_sliding;
   r.energy.tangential_damping = tr.dissipated_damping;
@@ -80,8 +91,8 @@ ContactResult evaluate_contact(const PairLaw& law, const ContactGeometry& g, Con
     if (p.rolling == RollingModel::constant_torque) {
       rr = rolling_constant_torque(p.rolling_friction, nr.f_spring, g);
     } else if (p.rolling == RollingModel::epsd) {
-      rr = rolling_epsd(p.rolling_friction, p.rolling_damping_ratio, nr.k_tangent, nr.f_spring,
-                        g, h.rolling_spring);
+      rr = rolling_epsd(p.rolling_friction, p.rolling_damping_ratio, nr.k_tangent, nr.f_spring, g,
+                        h.rolling_spring);
     }
     r.torque_i = rr.torque_i;
     r.torque_j = rr.torque_j;
@@ -89,7 +100,28 @@ ContactResult evaluate_contact(const PairLaw& law, const ContactGeometry& g, Con
     r.stored_rolling = rr.stored;
   }
 
-  // 6. bookkeeping for the next step
+  // 6. The discrete step's own work on the contact: what the velocity Verlet kicks took from
+  // the bodies, half the previous plus half the new force and torques times this step's
+  // relative motion. What the exact tallies above do not account for (a contact born or ended
+  // inside the step, the stiffness of the tangential spring changing under a stored force) is
+  // the integration residual; it closes the energy balance and vanishes as dt -> 0.
+  {
+    const double work = -0.5 * (h.force_prev + r.force).dot(g.velocity) * g.dt -
+                        0.5 * (h.torque_i_prev + r.torque_i).dot(g.omega_i) * g.dt -
+                        0.5 * (h.torque_j_prev + r.torque_j).dot(g.omega_j) * g.dt;
+    const double stored_prev =
+        first_step ? 0.0 : h.normal_stored_prev + h.tangential_stored + h.rolling_stored;
+    const double stored_now = nr.stored + tr.stored + r.stored_rolling;
+    const EnergyStep& e = r.energy;
+    r.energy.numerical =
+        work - (stored_now - stored_prev) -
+        (e.normal_damping + e.tangential_damping + e.sliding + e.rolling + e.hysteresis);
+    h.force_prev = r.force;
+    h.torque_i_prev = r.torque_i;
+    h.torque_j_prev = r.torque_j;
+  }
+
+  // 7. bookkeeping for the next step
   r.stored_normal = nr.stored;
   r.stored_tangential = tr.stored;
   h.f_hys_prev = nr.f_spring;
@@ -101,7 +133,8 @@ ContactResult evaluate_contact(const PairLaw& law, const ContactGeometry& g, Con
   return r;
 }
 
-EnergyStep finish_contact(const PairLaw& law, const ContactHistory& h) {
+EnergyStep finish_contact(const PairLaw& law, const ContactHistory& h,
+                          const ContactGeometry* last_step) {
   EnergyStep e;
   if (h.steps == 0) return e;
   const double f_at_zero = law.p.normal == NormalModel::eepa ? law.p.pull_off_force : 0.0;
@@ -109,6 +142,15 @@ EnergyStep finish_contact(const PairLaw& law, const ContactHistory& h) {
   e.hysteresis = work + h.normal_stored_prev;
   e.sliding = h.tangential_stored;
   e.rolling = h.rolling_stored;
+  if (last_step) {
+    // The step that ended the contact took half its last force and torques times its motion.
+    const ContactGeometry& g = *last_step;
+    const double verlet = -0.5 * h.force_prev.dot(g.velocity) * g.dt -
+                          0.5 * h.torque_i_prev.dot(g.omega_i) * g.dt -
+                          0.5 * h.torque_j_prev.dot(g.omega_j) * g.dt;
+    const double stored_prev = h.normal_stored_prev + h.tangential_stored + h.rolling_stored;
+    e.numerical = verlet + stored_prev - (e.hysteresis + e.sliding + e.rolling);
+  }
   return e;
 }
 

@@ -27,16 +27,20 @@ struct EnergyStep {
   /// Work done on the normal spring minus its change of stored energy: the EEPA hysteresis
   /// (plastic and adhesive loss). Zero for Hertz up to the O(dt^2) trapezoid error.
   double hysteresis = 0.0;
+  /// Integration residual at contact birth and death: the work the discrete (velocity Verlet)
+  /// step does on a contact that starts or ends within the step, beyond the exact integral
+  /// along the law. Not a physical loss; it closes the energy balance and shrinks with dt.
+  double numerical = 0.0;
 };
 
 struct ContactResult {
-  Vec3 force{0, 0, 0};     ///< total contact force on body i at the contact point (unit: N)
+  Vec3 force{0, 0, 0};             ///< total contact force on body i at the contact point (unit: N)
   Vec3 normal_force_vec{0, 0, 0};  ///< its normal part (unit: N)
-  Vec3 torque_i{0, 0, 0};  ///< torque on i besides (p - x_i) x force: rolling (unit: N m)
-  Vec3 torque_j{0, 0, 0};  ///< same for j (unit: N m)
-  double normal_force = 0.0;  ///< signed scalar, + repulsive, damping included (unit: N)
-  double f_spring = 0.0;      ///< spring part of it (unit: N)
-  double k_tangent = 0.0;     ///< active normal tangent stiffness (unit: N/m)
+  Vec3 torque_i{0, 0, 0};          ///< torque on i besides (p - x_i) x force: rolling (unit: N m)
+  Vec3 torque_j{0, 0, 0};          ///< same for j (unit: N m)
+  double normal_force = 0.0;       ///< signed scalar, + repulsive, damping included (unit: N)
+  double f_spring = 0.0;           ///< spring part of it (unit: N)
+  double k_tangent = 0.0;          ///< active normal tangent stiffness (unit: N/m)
   Branch branch = Branch::none;
   bool sliding = false;
   double stored_normal = 0.0, stored_tangential = 0.0, stored_rolling = 0.0;  ///< (unit: J)
@@ -57,7 +61,11 @@ ContactResult evaluate_contact(const PairLaw& law, const ContactGeometry& g, Con
 
 /// A contact ended (overlap <= 0): close its energy books. The last segment of normal work
 /// down to zero overlap goes to hysteresis; the energy left in the tangential and rolling
-/// springs is lost with the contact and goes to sliding and rolling.
-EnergyStep finish_contact(const PairLaw& law, const ContactHistory& h);
+/// springs is lost with the contact and goes to sliding and rolling. `last_step`, when given,
+/// holds the relative velocity, angular velocities and dt of the step in which the contact
+/// ended; the difference between that step's discrete work and the exact tallies then goes to
+/// `numerical`.
+EnergyStep finish_contact(const PairLaw& law, const ContactHistory& h,
+                          const ContactGeometry* last_step = nullptr);
 
 }  // namespace seedsim::law

@@ -19,15 +19,20 @@ const char* to_string(Branch b);
 
 struct ContactHistory {
   // normal (EEPA)
-  double delta_prev = 0.0;   ///< overlap at the previous step (unit: m)
-  double delta_max = 0.0;    ///< largest overlap reached on the virgin branch (unit: m)
-  double delta_p = 0.0;      ///< plastic overlap, zero of the current k2 line (unit: m)
-  double k_adh = 0.0;        ///< adhesive stiffness in use (unit: N/m^chi)
+  double delta_prev = 0.0;  ///< overlap at the previous step (unit: m)
+  double delta_max = 0.0;   ///< largest overlap reached on the virgin branch (unit: m)
+  double delta_p = 0.0;     ///< plastic overlap, zero of the current k2 line (unit: m)
+  double k_adh = 0.0;       ///< adhesive stiffness in use (unit: N/m^chi)
   // tangential: displacement (m) in total form, spring force (N) in incremental form
   Vec3 tangential_spring{0, 0, 0};
   Vec3 rolling_spring{0, 0, 0};  ///< Type C spring torque (unit: N m)
   // energy bookkeeping (not physics state; kept here so a contact's tally survives restarts)
-  double f_hys_prev = 0.0;       ///< spring normal force at the previous step (unit: N)
+  double f_hys_prev = 0.0;          ///< spring normal force at the previous step (unit: N)
+  double f_damp_prev = 0.0;         ///< normal damping force at the previous step (unit: N)
+  Vec3 last_point{0, 0, 0};         ///< contact point at the last evaluation (set by the world)
+  Vec3 force_prev{0, 0, 0};         ///< total force on i at the previous step (unit: N)
+  Vec3 torque_i_prev{0, 0, 0};      ///< rolling torque on i at the previous step (unit: N m)
+  Vec3 torque_j_prev{0, 0, 0};      ///< rolling torque on j at the previous step (unit: N m)
   double normal_stored_prev = 0.0;  ///< stored normal elastic energy at the previous step (J)
   double tangential_stored = 0.0;   ///< stored tangential elastic energy now (unit: J)
   double rolling_stored = 0.0;      ///< stored rolling elastic energy now (unit: J)

@@ -378,6 +378,8 @@ void World::compute_forces() {
     tally_.sliding += r.energy.sliding;
     tally_.rolling += r.energy.rolling;
     tally_.hysteresis += r.energy.hysteresis;
+    tally_.numerical += r.energy.numerical;
+    entry.history.last_point = c.point;
     stored_n += r.stored_normal;
     stored_t += r.stored_tangential;
     stored_r += r.stored_rolling;
@@ -410,11 +412,19 @@ void World::compute_forces() {
     }
     const ContactKey& k = it->first;
     const int tb = k.is_wall() ? walls_[k.wall()].type : type_[k.body_b];
-    const law::EnergyStep e =
-        law::finish_contact(laws_[pair_index(type_[k.body_a], tb)], it->second.history);
+    // The step that ended it moved the bodies by their current (half-step) velocities.
+    const law::ContactHistory& h = it->second.history;
+    law::ContactGeometry last;
+    const Vec3 va = v_[k.body_a] + w_[k.body_a].cross(h.last_point - x_[k.body_a]);
+    last.velocity = va - point_velocity_b(k, h.last_point);
+    last.omega_i = w_[k.body_a];
+    if (!k.is_wall()) last.omega_j = w_[k.body_b];
+    last.dt = config_.dt;
+    const law::EnergyStep e = law::finish_contact(laws_[pair_index(type_[k.body_a], tb)], h, &last);
     tally_.hysteresis += e.hysteresis;
     tally_.sliding += e.sliding;
     tally_.rolling += e.rolling;
+    tally_.numerical += e.numerical;
     it = table_.erase(it);
   }
 }

@@ -84,13 +84,16 @@ struct EnergyTally {
   double rolling = 0.0;
   double hysteresis = 0.0;     ///< EEPA plastic + adhesive loss
   double boundary_work = 0.0;  ///< work done on the bodies by walls and prescribed bodies
+  /// Integration residual of contacts born or ended within a step (law::EnergyStep::numerical):
+  /// not a loss, it is what the discrete step did beyond the exact integral; shrinks with dt.
+  double numerical = 0.0;
   double dissipated() const {
     return normal_damping + tangential_damping + sliding + rolling + hysteresis;
   }
-  /// Conserved: kinetic + potential + stored + dissipated - boundary_work.
+  /// Conserved: kinetic + potential + stored + dissipated + numerical - boundary_work.
   double balance() const {
-    return kinetic + potential + stored_normal + stored_tangential + stored_rolling + dissipated() -
-           boundary_work;
+    return kinetic + potential + stored_normal + stored_tangential + stored_rolling + dissipated() +
+           numerical - boundary_work;
   }
 };
 
