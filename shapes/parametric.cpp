@@ -175,11 +175,13 @@ TriMesh make_seed(SeedShape shape, const SeedSize& size, int rings, int segments
     case SeedShape::horse_tooth: {
       // Dent corn: a wedge, wide and thick at the crown, thinning to a rounded tip, with a
       // dented crown. Barr superquadric with a boxy crown (exponent 0.35), a rounder tip (0.9)
-      // and a rounded-rectangle cross-section (0.6); linear taper from crown to tip (width to
-      // 45 %, thickness to 40 %); the crown is depressed by D (1 - rho^2)^2, rho the in-plane
-      // radius fraction, which keeps the crown a single-valued height field (no fold).
+      // and a rounded-rectangle cross-section (0.6); linear taper from crown to tip (width and
+      // thickness to 25 %); the crown is depressed by D (1 - rho^2)^2, rho the in-plane radius
+      // fraction, which keeps the crown a single-valued height field (no fold). The taper was
+      // chosen so that 0.31 g gives 1410 kg/m^3, inside the true density of maize kernels
+      // (1370-1450 kg/m^3); with 45 %/40 % the kernel was as full as the ellipsoid (1221).
       constexpr double e_crown = 0.35, e_tip = 0.9, e_section = 0.6;
-      constexpr double taper_w = 0.45, taper_t = 0.40, dent = 0.06;
+      constexpr double taper_w = 0.25, taper_t = 0.25, dent = 0.06;
       m = lat_long(
           [&](double eta, double omega) {
             const double e = eta >= 0 ? e_crown : e_tip;
