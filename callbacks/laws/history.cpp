@@ -1,15 +1,19 @@
 #include "laws/history.h"
 
-
 namespace seedsim::law {
 
 const char* to_string(Branch b) {
   switch (b) {
-    case Branch::none: return "none";
-    case Branch::hertz: return "hertz";
-    case Branch::loading: return "loading";
-    case Branch::unloading: return "unloading";
-    case Branch::adhesive: return "adhesive";
+    case Branch::none:
+      return "none";
+    case Branch::hertz:
+      return "hertz";
+    case Branch::loading:
+      return "loading";
+    case Branch::unloading:
+      return "unloading";
+    case Branch::adhesive:
+      return "adhesive";
   }
   return "?";
 }

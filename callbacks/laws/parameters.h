@@ -41,12 +41,12 @@ struct Interaction {
   double rolling_damping_ratio = 0.3;  ///< eta_r for Type C (unit: -), >= 0
 
   // ---- EEPA (used when normal == eepa) --------------------------------------------------------
-  double pull_off_force = 0.0;        ///< f0, signed: negative is attractive (unit: N)
-  double surface_energy = 0.0;        ///< Delta gamma (unit: J/m^2), >= 0
-  double plasticity_ratio = 0.0;      ///< lambda_p = 1 - k1/k2 (unit: -), in [0, 1)
-  double slope_exponent = 1.5;        ///< n (unit: -), > 0
-  double tensile_exponent = 1.5;      ///< chi (unit: -), >= 0
-  double tangential_multiplier = 1.0; ///< m_t (unit: -), > 0
+  double pull_off_force = 0.0;         ///< f0, signed: negative is attractive (unit: N)
+  double surface_energy = 0.0;         ///< Delta gamma (unit: J/m^2), >= 0
+  double plasticity_ratio = 0.0;       ///< lambda_p = 1 - k1/k2 (unit: -), in [0, 1)
+  double slope_exponent = 1.5;         ///< n (unit: -), > 0
+  double tensile_exponent = 1.5;       ///< chi (unit: -), >= 0
+  double tangential_multiplier = 1.0;  ///< m_t (unit: -), > 0
   /// Direct stiffnesses instead of the physical ones (the rig's "direct" mode); 0 = derive.
   double k1_direct = 0.0;     ///< virgin loading stiffness (unit: N/m^n)
   double k_adh_direct = 0.0;  ///< adhesive stiffness (unit: N/m^chi); replaces surface energy

@@ -63,8 +63,7 @@ Vec3 clipped_constant_torque(double magnitude, const Vec3& omega, double inertia
 }
 }  // namespace
 
-RollingResult rolling_constant_torque(double mu_r, double normal_force,
-                                      const ContactGeometry& g) {
+RollingResult rolling_constant_torque(double mu_r, double normal_force, const ContactGeometry& g) {
   RollingResult r;
   const double f = std::abs(normal_force) * mu_r;
   r.torque_i = clipped_constant_torque(f * g.arm_i, g.omega_i, g.rolling_inertia_i, g.dt);
@@ -95,8 +94,8 @@ RollingResult rolling_epsd(double mu_r, double eta_r, double k_normal, double no
   } else {
     double inertia = 0.0;  // I_r = (1/I_i + 1/I_j)^-1, a wall or fixed body counts as infinite
     if (g.rolling_inertia_i > 0.0 && g.rolling_inertia_j > 0.0) {
-      inertia = g.rolling_inertia_i * g.rolling_inertia_j /
-                (g.rolling_inertia_i + g.rolling_inertia_j);
+      inertia =
+          g.rolling_inertia_i * g.rolling_inertia_j / (g.rolling_inertia_i + g.rolling_inertia_j);
     } else {
       inertia = g.rolling_inertia_i > 0.0 ? g.rolling_inertia_i : g.rolling_inertia_j;
     }

@@ -11,9 +11,9 @@ namespace seedsim::law {
 Vec3 rotate_onto_plane(const Vec3& spring, const Vec3& normal);
 
 struct TangentialResult {
-  Vec3 force{0, 0, 0};         ///< on body i (unit: N)
+  Vec3 force{0, 0, 0};  ///< on body i (unit: N)
   bool sliding = false;
-  double stored = 0.0;         ///< spring energy |F_s|^2 / (2 k_t) (unit: J)
+  double stored = 0.0;              ///< spring energy |F_s|^2 / (2 k_t) (unit: J)
   double dissipated_sliding = 0.0;  ///< limit * slip length this step (unit: J)
   double dissipated_damping = 0.0;  ///< -F_d . v_t dt (unit: J)
 };
@@ -26,10 +26,10 @@ TangentialResult tangential_step(TangentialSpring form, double k_t, double c_t, 
                                  const ContactGeometry& g, Vec3& spring);
 
 struct RollingResult {
-  Vec3 torque_i{0, 0, 0};  ///< on body i (unit: N m)
-  Vec3 torque_j{0, 0, 0};  ///< on body j (unit: N m)
-  double stored = 0.0;     ///< Type C spring energy (unit: J)
-  double dissipated = 0.0; ///< this step (unit: J)
+  Vec3 torque_i{0, 0, 0};   ///< on body i (unit: N m)
+  Vec3 torque_j{0, 0, 0};   ///< on body j (unit: N m)
+  double stored = 0.0;      ///< Type C spring energy (unit: J)
+  double dissipated = 0.0;  ///< this step (unit: J)
 };
 
 /// EDEM "standard" rolling friction, constant directional torque (Sakaguchi 1993; the paper's

@@ -11,11 +11,16 @@ namespace seedsim::calibration {
 
 std::string_view to_string(PointType t) {
   switch (t) {
-    case PointType::factorial: return "factorial";
-    case PointType::axial: return "axial";
-    case PointType::centre: return "centre";
-    case PointType::edge: return "edge";
-    case PointType::screening: return "screening";
+    case PointType::factorial:
+      return "factorial";
+    case PointType::axial:
+      return "axial";
+    case PointType::centre:
+      return "centre";
+    case PointType::edge:
+      return "edge";
+    case PointType::screening:
+      return "screening";
   }
   return "?";
 }
@@ -30,9 +35,12 @@ std::optional<PointType> point_type_from_string(std::string_view s) {
 
 std::string_view to_string(CompositeType t) {
   switch (t) {
-    case CompositeType::circumscribed: return "circumscribed";
-    case CompositeType::inscribed: return "inscribed";
-    case CompositeType::face_centred: return "face_centred";
+    case CompositeType::circumscribed:
+      return "circumscribed";
+    case CompositeType::inscribed:
+      return "inscribed";
+    case CompositeType::face_centred:
+      return "face_centred";
   }
   return "?";
 }
@@ -55,8 +63,11 @@ double RunPoint::value(std::string_view name) const {
 
 Design::Design(std::string kind, std::vector<Factor> factors, Eigen::MatrixXd coded,
                std::vector<PointType> types, double coded_limit)
-    : kind_(std::move(kind)), factors_(std::move(factors)), coded_(std::move(coded)),
-      types_(std::move(types)), coded_limit_(coded_limit) {
+    : kind_(std::move(kind)),
+      factors_(std::move(factors)),
+      coded_(std::move(coded)),
+      types_(std::move(types)),
+      coded_limit_(coded_limit) {
   if (static_cast<std::size_t>(coded_.cols()) != factors_.size()) {
     throw std::invalid_argument("design: " + std::to_string(coded_.cols()) + " coded columns for " +
                                 std::to_string(factors_.size()) + " factors");
@@ -140,8 +151,8 @@ void Design::randomise(std::uint64_t seed) {
   for (std::size_t i = perm.size(); i > 1; --i) {
     // Unbiased draw in [0, i) by rejection.
     const std::uint64_t n = i;
-    const std::uint64_t limit = std::numeric_limits<std::uint64_t>::max() -
-                                std::numeric_limits<std::uint64_t>::max() % n;
+    const std::uint64_t limit =
+        std::numeric_limits<std::uint64_t>::max() - std::numeric_limits<std::uint64_t>::max() % n;
     std::uint64_t r = rng();
     while (r >= limit) r = rng();
     std::swap(perm[i - 1], perm[static_cast<std::size_t>(r % n)]);
@@ -211,7 +222,8 @@ void Design::add_centre_points(std::size_t n) {
   const Eigen::Index old_rows = coded_.rows();
   coded_.conservativeResize(old_rows + static_cast<Eigen::Index>(n), Eigen::NoChange);
   coded_.bottomRows(static_cast<Eigen::Index>(n)).setZero();
-  std::size_t next = std_order_.empty() ? 1 : *std::max_element(std_order_.begin(), std_order_.end()) + 1;
+  std::size_t next =
+      std_order_.empty() ? 1 : *std::max_element(std_order_.begin(), std_order_.end()) + 1;
   for (std::size_t i = 0; i < n; ++i) {
     types_.push_back(PointType::centre);
     std_order_.push_back(next++);
@@ -247,10 +259,14 @@ namespace {
 // 305-325, table for N = 12, 20, 24). The N = 12 row is the one the paper's Table 4 starts with.
 const char* pb_generator(std::size_t runs) {
   switch (runs) {
-    case 12: return "++-+++---+-";
-    case 20: return "++--++++-+-+----++-";
-    case 24: return "+++++-+-++--++--+-+----";
-    default: return nullptr;
+    case 12:
+      return "++-+++---+-";
+    case 20:
+      return "++--++++-+-+----++-";
+    case 24:
+      return "+++++-+-++--++--+-+----";
+    default:
+      return nullptr;
   }
 }
 
@@ -278,8 +294,9 @@ void require_factors(const std::vector<Factor>& f, std::size_t min, std::size_t 
 Design plackett_burman(std::size_t runs, std::vector<Factor> factors, std::size_t centre_points) {
   const char* gen = pb_generator(runs);
   if (gen == nullptr) {
-    throw std::invalid_argument("Plackett-Burman designs are available for 12, 20 and 24 runs, not " +
-                                std::to_string(runs));
+    throw std::invalid_argument(
+        "Plackett-Burman designs are available for 12, 20 and 24 runs, not " +
+        std::to_string(runs));
   }
   const std::size_t cols = runs - 1;
   require_factors(factors, 1, cols, "a " + std::to_string(runs) + "-run Plackett-Burman design");
@@ -330,14 +347,18 @@ Design fractional_factorial(std::vector<Factor> factors, const std::vector<std::
         sign = ch == '-' ? -1.0 : 1.0;
         continue;
       }
-      const int idx = (ch >= 'A' && ch <= 'Z') ? ch - 'A' : (ch >= 'a' && ch <= 'z') ? ch - 'a' : -1;
+      const int idx = (ch >= 'A' && ch <= 'Z')   ? ch - 'A'
+                      : (ch >= 'a' && ch <= 'z') ? ch - 'a'
+                                                 : -1;
       if (idx < 0 || static_cast<std::size_t>(idx) >= base) {
         throw std::invalid_argument("fractional factorial: generator '" + word +
                                     "' may only use the base factor letters A.." +
                                     std::string(1, static_cast<char>('A' + base - 1)));
       }
-      if (std::find(letters.begin(), letters.end(), static_cast<std::size_t>(idx)) != letters.end()) {
-        throw std::invalid_argument("fractional factorial: generator '" + word + "' repeats a letter");
+      if (std::find(letters.begin(), letters.end(), static_cast<std::size_t>(idx)) !=
+          letters.end()) {
+        throw std::invalid_argument("fractional factorial: generator '" + word +
+                                    "' repeats a letter");
       }
       letters.push_back(static_cast<std::size_t>(idx));
     }
@@ -393,8 +414,8 @@ Design central_composite(std::vector<Factor> factors, CompositeType type, std::s
   }
   // Inscribed: the axial points sit on the user's limits, so coded +-alpha <-> low/high.
   const double limit = type == CompositeType::inscribed ? a : 1.0;
-  Design d("ccd_" + std::string(to_string(type)), std::move(factors), std::move(m), std::move(types),
-           limit);
+  Design d("ccd_" + std::string(to_string(type)), std::move(factors), std::move(m),
+           std::move(types), limit);
   d.add_centre_points(centre_points);
   return d;
 }
@@ -416,8 +437,8 @@ Design box_behnken(std::vector<Factor> factors, std::size_t centre_points) {
   Eigen::MatrixXd m(static_cast<Eigen::Index>(rows.size()), k);
   for (std::size_t i = 0; i < rows.size(); ++i) m.row(static_cast<Eigen::Index>(i)) = rows[i];
   const std::size_t n = rows.size();
-  Design d("box_behnken", std::move(factors), std::move(m), std::vector<PointType>(n, PointType::edge),
-           1.0);
+  Design d("box_behnken", std::move(factors), std::move(m),
+           std::vector<PointType>(n, PointType::edge), 1.0);
   d.add_centre_points(centre_points);
   return d;
 }

@@ -124,7 +124,8 @@ void evaluate(Design& design, const std::string& name, const std::string& unit,
 /// row of all -1. `factors` are the real factors (at most N-1); the remaining N-1-k columns
 /// become dummy factors "dummy_1", ... so the full orthogonal array is kept and the dummies
 /// estimate error.
-Design plackett_burman(std::size_t runs, std::vector<Factor> factors, std::size_t centre_points = 0);
+Design plackett_burman(std::size_t runs, std::vector<Factor> factors,
+                       std::size_t centre_points = 0);
 
 /// Two-level full factorial 2^k (Yates standard order: first factor alternates fastest).
 Design full_factorial(std::vector<Factor> factors, std::size_t centre_points = 0);

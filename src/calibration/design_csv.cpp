@@ -16,10 +16,9 @@ namespace seedsim::calibration {
 
 const std::vector<std::string>& known_units() {
   static const std::vector<std::string> units = {
-      "-",     "1",     "%",    "deg",   "rad",    "m",      "mm",     "um",    "s",
-      "ms",    "kg",    "g",    "N",     "mN",     "gf",     "Pa",     "kPa",   "MPa",
-      "GPa",   "J",     "mJ",   "J/m^2", "N/m",    "m/s",    "m/s^2",  "rad/s", "kg/m^3",
-      "Pa.s",  "N.s/m", "1/s",  "Hz",    "K",      "degC"};
+      "-",   "1",   "%",     "deg",   "rad",    "m",    "mm",    "um",  "s",  "ms", "kg",
+      "g",   "N",   "mN",    "gf",    "Pa",     "kPa",  "MPa",   "GPa", "J",  "mJ", "J/m^2",
+      "N/m", "m/s", "m/s^2", "rad/s", "kg/m^3", "Pa.s", "N.s/m", "1/s", "Hz", "K",  "degC"};
   return units;
 }
 
@@ -64,8 +63,8 @@ bool parse_double(const std::string& s, double& v) {
 bool valid_name(std::string_view n) {
   if (n.empty()) return false;
   return std::all_of(n.begin(), n.end(), [](char c) {
-    return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') ||
-           c == '_' || c == '.';
+    return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '_' ||
+           c == '.';
   });
 }
 
@@ -141,14 +140,16 @@ Design parse_design_csv(std::istream& in, const std::filesystem::path& source) {
         kind = value;
       } else if (key == "coded_limit") {
         if (!parse_double(value, coded_limit) || !(coded_limit > 0.0)) {
-          throw InputError(source, line_no, "coded_limit must be a positive number, got '" + value + "'");
+          throw InputError(source, line_no,
+                           "coded_limit must be a positive number, got '" + value + "'");
         }
       } else if (key == "seed") {
         if (value != "none") {
           std::uint64_t s = 0;
           const auto [p, ec] = std::from_chars(value.data(), value.data() + value.size(), s);
           if (ec != std::errc() || p != value.data() + value.size()) {
-            throw InputError(source, line_no, "seed must be a non-negative integer or 'none', got '" + value + "'");
+            throw InputError(source, line_no,
+                             "seed must be a non-negative integer or 'none', got '" + value + "'");
           }
           seed = s;
         }
@@ -157,7 +158,10 @@ Design parse_design_csv(std::istream& in, const std::filesystem::path& source) {
         std::string name, word;
         ss >> name;
         if (!valid_name(name)) {
-          throw InputError(source, line_no, "a factor line reads 'factor: <name> low=<x> high=<y> [dummy]'; bad name '" + name + "'");
+          throw InputError(
+              source, line_no,
+              "a factor line reads 'factor: <name> low=<x> high=<y> [dummy]'; bad name '" + name +
+                  "'");
         }
         FactorDecl d;
         d.line = line_no;
@@ -170,8 +174,9 @@ Design parse_design_csv(std::istream& in, const std::filesystem::path& source) {
           } else if (word.rfind("high=", 0) == 0 && parse_double(word.substr(5), d.high)) {
             have_high = true;
           } else {
-            throw InputError(source, line_no, "factor '" + name + "': cannot read '" + word +
-                                                  "' (expected low=<number>, high=<number> or dummy)");
+            throw InputError(source, line_no,
+                             "factor '" + name + "': cannot read '" + word +
+                                 "' (expected low=<number>, high=<number> or dummy)");
           }
         }
         if (!have_low || !have_high) {
@@ -181,7 +186,8 @@ Design parse_design_csv(std::istream& in, const std::filesystem::path& source) {
           throw InputError(source, line_no, "factor '" + name + "' needs low < high");
         }
         for (const auto& [n, _] : decls) {
-          if (n == name) throw InputError(source, line_no, "factor '" + name + "' is declared twice");
+          if (n == name)
+            throw InputError(source, line_no, "factor '" + name + "' is declared twice");
         }
         decls.emplace_back(name, d);
       }
@@ -191,10 +197,14 @@ Design parse_design_csv(std::istream& in, const std::filesystem::path& source) {
     if (!have_header) {
       have_header = true;
       header = cells;
-      if (header.size() < 4 || header[0] != "run" || header[1] != "std_order" || header[2] != "point") {
-        throw InputError(source, line_no, "the header must start with run,std_order,point and name at least one factor");
+      if (header.size() < 4 || header[0] != "run" || header[1] != "std_order" ||
+          header[2] != "point") {
+        throw InputError(
+            source, line_no,
+            "the header must start with run,std_order,point and name at least one factor");
       }
-      if (decls.empty()) throw InputError(source, line_no, "no '# factor:' lines before the header");
+      if (decls.empty())
+        throw InputError(source, line_no, "no '# factor:' lines before the header");
       column_factor.assign(header.size(), -2);
       column_unit.assign(header.size(), "");
       factor_values.assign(decls.size(), {});
@@ -203,30 +213,37 @@ Design parse_design_csv(std::istream& in, const std::filesystem::path& source) {
         const std::string& h = header[c];
         const auto open = h.find('[');
         const auto close = h.rfind(']');
-        if (open == std::string::npos || close == std::string::npos || close < open || close + 1 != h.size()) {
+        if (open == std::string::npos || close == std::string::npos || close < open ||
+            close + 1 != h.size()) {
           throw InputError(source, line_no, c + 1, "column '" + h + "' must read 'name [unit]'");
         }
         const std::string name = trim(std::string_view(h).substr(0, open));
         const std::string unit = trim(std::string_view(h).substr(open + 1, close - open - 1));
-        if (!valid_name(name)) throw InputError(source, line_no, c + 1, "bad column name '" + name + "'");
+        if (!valid_name(name))
+          throw InputError(source, line_no, c + 1, "bad column name '" + name + "'");
         if (!is_known_unit(unit)) {
           std::string list;
           for (const auto& u : known_units()) list += (list.empty() ? "" : " ") + u;
-          throw InputError(source, line_no, c + 1, "unknown unit '" + unit + "' for column '" + name + "' (known: " + list + ")");
+          throw InputError(
+              source, line_no, c + 1,
+              "unknown unit '" + unit + "' for column '" + name + "' (known: " + list + ")");
         }
         column_unit[c] = unit;
         column_factor[c] = -1;
         for (std::size_t f = 0; f < decls.size(); ++f) {
           if (decls[f].first == name) {
-            if (seen[f]) throw InputError(source, line_no, c + 1, "column '" + name + "' appears twice");
+            if (seen[f])
+              throw InputError(source, line_no, c + 1, "column '" + name + "' appears twice");
             seen[f] = true;
             column_factor[c] = static_cast<long>(f);
           }
         }
         if (column_factor[c] == -1) {
           for (std::size_t c2 = 3; c2 < c; ++c2) {
-            if (column_factor[c2] == -1 && header[c2].substr(0, header[c2].find('[')) == h.substr(0, open)) {
-              throw InputError(source, line_no, c + 1, "response column '" + name + "' appears twice");
+            if (column_factor[c2] == -1 &&
+                header[c2].substr(0, header[c2].find('[')) == h.substr(0, open)) {
+              throw InputError(source, line_no, c + 1,
+                               "response column '" + name + "' appears twice");
             }
           }
           response_values.emplace_back();
@@ -234,28 +251,33 @@ Design parse_design_csv(std::istream& in, const std::filesystem::path& source) {
       }
       for (std::size_t f = 0; f < decls.size(); ++f) {
         if (!seen[f]) {
-          throw InputError(source, line_no, "factor '" + decls[f].first + "' (declared on line " +
-                                                std::to_string(decls[f].second.line) + ") has no column");
+          throw InputError(source, line_no,
+                           "factor '" + decls[f].first + "' (declared on line " +
+                               std::to_string(decls[f].second.line) + ") has no column");
         }
       }
       continue;
     }
     if (cells.size() != header.size()) {
-      throw InputError(source, line_no, "expected " + std::to_string(header.size()) + " columns, found " +
-                                            std::to_string(cells.size()));
+      throw InputError(source, line_no,
+                       "expected " + std::to_string(header.size()) + " columns, found " +
+                           std::to_string(cells.size()));
     }
     std::uint64_t so = 0;
     {
       const std::string& s = cells[1];
       const auto [p, ec] = std::from_chars(s.data(), s.data() + s.size(), so);
       if (ec != std::errc() || p != s.data() + s.size() || so == 0) {
-        throw InputError(source, line_no, 2, "std_order must be a positive integer, got '" + s + "'");
+        throw InputError(source, line_no, 2,
+                         "std_order must be a positive integer, got '" + s + "'");
       }
     }
     std_order.push_back(static_cast<std::size_t>(so));
     const auto pt = point_type_from_string(cells[2]);
     if (!pt) {
-      throw InputError(source, line_no, 3, "point must be factorial, axial, centre, edge or screening, got '" + cells[2] + "'");
+      throw InputError(
+          source, line_no, 3,
+          "point must be factorial, axial, centre, edge or screening, got '" + cells[2] + "'");
     }
     types.push_back(*pt);
     std::size_t r = 0;
@@ -265,12 +287,15 @@ Design parse_design_csv(std::istream& in, const std::filesystem::path& source) {
       const bool missing = s.empty() || s == "NA" || s == "na";
       if (column_factor[c] >= 0) {
         if (!parse_double(s, v)) {
-          throw InputError(source, line_no, c + 1, "factor '" + header[c] + "' needs a number, got '" + s + "'");
+          throw InputError(source, line_no, c + 1,
+                           "factor '" + header[c] + "' needs a number, got '" + s + "'");
         }
         factor_values[static_cast<std::size_t>(column_factor[c])].push_back(v);
       } else {
         if (!missing && !parse_double(s, v)) {
-          throw InputError(source, line_no, c + 1, "response '" + header[c] + "' needs a number (or empty/NA), got '" + s + "'");
+          throw InputError(
+              source, line_no, c + 1,
+              "response '" + header[c] + "' needs a number (or empty/NA), got '" + s + "'");
         }
         response_values[r++].push_back(v);
       }
@@ -311,8 +336,8 @@ Design parse_design_csv(std::istream& in, const std::filesystem::path& source) {
   for (std::size_t c = 3; c < header.size(); ++c) {
     if (column_factor[c] != -1) continue;
     const std::string& h = header[c];
-    Eigen::VectorXd v = Eigen::Map<const Eigen::VectorXd>(response_values[r].data(),
-                                                           static_cast<Eigen::Index>(n));
+    Eigen::VectorXd v =
+        Eigen::Map<const Eigen::VectorXd>(response_values[r].data(), static_cast<Eigen::Index>(n));
     d.set_response(Response{trim(std::string_view(h).substr(0, h.find('['))), column_unit[c], v});
     ++r;
   }

@@ -14,7 +14,9 @@ namespace {
 constexpr double nan_v = std::numeric_limits<double>::quiet_NaN();
 }
 
-bool Term::is_intercept() const { return degree() == 0; }
+bool Term::is_intercept() const {
+  return degree() == 0;
+}
 
 int Term::degree() const {
   int d = 0;
@@ -85,7 +87,9 @@ std::optional<ModelSpec::Order> model_order_from_string(const std::string& s) {
   return std::nullopt;
 }
 
-std::size_t ModelSpec::factor_count() const { return terms_.front().powers.size(); }
+std::size_t ModelSpec::factor_count() const {
+  return terms_.front().powers.size();
+}
 
 Eigen::RowVectorXd ModelSpec::model_row(const Eigen::VectorXd& x) const {
   Eigen::RowVectorXd r(static_cast<Eigen::Index>(terms_.size()));
@@ -131,13 +135,17 @@ double prediction_variance(const Design& design, const ModelSpec& spec, const Ei
 
 LinearModelFit::LinearModelFit(const Design& design, const std::string& response, ModelSpec spec,
                                double confidence)
-    : spec_(std::move(spec)), factors_(design.factors()), response_(response),
-      coded_limit_(design.coded_limit()), confidence_(confidence) {
+    : spec_(std::move(spec)),
+      factors_(design.factors()),
+      response_(response),
+      coded_limit_(design.coded_limit()),
+      confidence_(confidence) {
   if (!(confidence > 0.0 && confidence < 1.0)) {
     throw std::invalid_argument("model: confidence must lie in (0, 1)");
   }
   const Response* r = design.response(response);
-  if (r == nullptr) throw std::invalid_argument("model: the design has no response '" + response + "'");
+  if (r == nullptr)
+    throw std::invalid_argument("model: the design has no response '" + response + "'");
   for (const Factor& f : factors_) names_.push_back(f.name);
   for (std::size_t j = 0; j < factors_.size(); ++j) {
     for (const Term& t : spec_.terms()) {
@@ -155,8 +163,9 @@ LinearModelFit::LinearModelFit(const Design& design, const std::string& response
   const auto n = static_cast<Eigen::Index>(rows.size());
   const auto p = static_cast<Eigen::Index>(spec_.size());
   if (n <= p) {
-    throw std::invalid_argument("model: " + std::to_string(n) + " runs with a response cannot fit " +
-                                std::to_string(p) + " terms and leave a residual");
+    throw std::invalid_argument("model: " + std::to_string(n) +
+                                " runs with a response cannot fit " + std::to_string(p) +
+                                " terms and leave a residual");
   }
   x_coded_.resize(n, design.coded().cols());
   y_.resize(n);
@@ -177,14 +186,17 @@ LinearModelFit::LinearModelFit(const Design& design, const std::string& response
   const double df_model = static_cast<double>(p - 1);
   // A perfect fit leaves mse = 0 (to rounding): report F = inf rather than 0/0.
   const bool exact = mse_ <= 1e-28 * std::max(1.0, sst);
-  auto f_of = [&](double ms, double ms_err) { return exact ? std::numeric_limits<double>::infinity() : ms / ms_err; };
+  auto f_of = [&](double ms, double ms_err) {
+    return exact ? std::numeric_limits<double>::infinity() : ms / ms_err;
+  };
 
   r2_ = sst > 0.0 ? ssm / sst : nan_v;
   adj_r2_ = sst > 0.0 ? 1.0 - mse_ / (sst / static_cast<double>(n - 1)) : nan_v;
   press_ = 0.0;
   for (Eigen::Index i = 0; i < n; ++i) {
     const double h = x.row(i) * c * x.row(i).transpose();
-    press_ += h < 1.0 - 1e-12 ? std::pow(e(i) / (1.0 - h), 2) : std::numeric_limits<double>::infinity();
+    press_ +=
+        h < 1.0 - 1e-12 ? std::pow(e(i) / (1.0 - h), 2) : std::numeric_limits<double>::infinity();
   }
   pred_r2_ = sst > 0.0 ? 1.0 - press_ / sst : nan_v;
 
@@ -203,7 +215,8 @@ LinearModelFit::LinearModelFit(const Design& design, const std::string& response
     coefficients_.push_back(co);
   }
 
-  anova_.push_back(AnovaRow{"Model", ssm, df_model, ssm / df_model, f_of(ssm / df_model, mse_), 0.0});
+  anova_.push_back(
+      AnovaRow{"Model", ssm, df_model, ssm / df_model, f_of(ssm / df_model, mse_), 0.0});
   anova_.back().p = f_upper_tail(anova_.back().f, df_model, df_res_);
   for (Eigen::Index j = 1; j < p; ++j) {
     const double ss = beta_(j) * beta_(j) / c(j, j);
@@ -246,7 +259,8 @@ LinearModelFit::LinearModelFit(const Design& design, const std::string& response
     anova_.push_back(lof);
     anova_.push_back(AnovaRow{"Pure error", ss_pe, df_pe, ms_pe, nan_v, nan_v});
   }
-  anova_.push_back(AnovaRow{"Corrected total", sst, static_cast<double>(n - 1), nan_v, nan_v, nan_v});
+  anova_.push_back(
+      AnovaRow{"Corrected total", sst, static_cast<double>(n - 1), nan_v, nan_v, nan_v});
 }
 
 const AnovaRow* LinearModelFit::anova_row(const std::string& source) const {
@@ -292,7 +306,8 @@ std::vector<ActualCoefficient> LinearModelFit::coefficients_actual() const {
   std::map<std::vector<int>, double> acc;
   const std::size_t k = factors_.size();
   for (std::size_t t = 0; t < spec_.size(); ++t) {
-    std::map<std::vector<int>, double> poly{{std::vector<int>(k, 0), beta_(static_cast<Eigen::Index>(t))}};
+    std::map<std::vector<int>, double> poly{
+        {std::vector<int>(k, 0), beta_(static_cast<Eigen::Index>(t))}};
     const Term& term = spec_.terms()[t];
     for (std::size_t j = 0; j < k; ++j) {
       const int e = term.powers[j];

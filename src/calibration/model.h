@@ -35,7 +35,8 @@ class ModelSpec {
  public:
   enum class Order { linear, interaction, quadratic };
   /// Terms of the given order in `factors` (indices into the design's factors).
-  static ModelSpec make(std::size_t factor_count, const std::vector<std::size_t>& factors, Order order);
+  static ModelSpec make(std::size_t factor_count, const std::vector<std::size_t>& factors,
+                        Order order);
   explicit ModelSpec(std::vector<Term> terms);
 
   const std::vector<Term>& terms() const { return terms_; }
@@ -56,14 +57,14 @@ std::optional<ModelSpec::Order> model_order_from_string(const std::string& s);
 double prediction_variance(const Design& design, const ModelSpec& spec, const Eigen::VectorXd& x0);
 
 struct Coefficient {
-  std::string term;        ///< label with factor names
-  double estimate = 0.0;   ///< coded units
+  std::string term;       ///< label with factor names
+  double estimate = 0.0;  ///< coded units
   double std_error = 0.0;
   double t = 0.0;
-  double p = 0.0;          ///< two-sided
-  double ci_low = 0.0;     ///< confidence interval (level of the fit)
+  double p = 0.0;       ///< two-sided
+  double ci_low = 0.0;  ///< confidence interval (level of the fit)
   double ci_high = 0.0;
-  double vif = 1.0;        ///< variance inflation factor (1 for orthogonal designs)
+  double vif = 1.0;  ///< variance inflation factor (1 for orthogonal designs)
 };
 
 /// One ANOVA line; NaN where a column does not apply (e.g. F of the residual).

@@ -15,9 +15,9 @@ Region design_region(const LinearModelFit& fit) {
 }
 
 std::vector<std::pair<double, double>> TargetFamily::actual_span() const {
-  std::vector<std::pair<double, double>> span(factors.size(),
-                                              {std::numeric_limits<double>::infinity(),
-                                               -std::numeric_limits<double>::infinity()});
+  std::vector<std::pair<double, double>> span(
+      factors.size(),
+      {std::numeric_limits<double>::infinity(), -std::numeric_limits<double>::infinity()});
   for (const FamilyPoint& p : points) {
     for (std::size_t i = 0; i < factors.size(); ++i) {
       const double v = p.actual(static_cast<Eigen::Index>(factors[i]));
@@ -62,14 +62,17 @@ TargetFamily target_family(const LinearModelFit& fit, double target, const Regio
   const auto k = static_cast<Eigen::Index>(fit.factors().size());
   grid = std::max<std::size_t>(grid, 2);
   // Keep the number of grid lines bounded for many factors.
-  while (q > 1 && std::pow(static_cast<double>(grid), static_cast<double>(q - 1)) > 20000.0 && grid > 3) --grid;
+  while (q > 1 && std::pow(static_cast<double>(grid), static_cast<double>(q - 1)) > 20000.0 &&
+         grid > 3)
+    --grid;
 
   // Solve along the most influential factor: its level lines are the least steep, so each
   // grid line meets the target at most a few times and the sampled family is evenly spread.
   std::vector<double> influence(q, 0.0);
   {
     const std::size_t probes = 7;
-    const std::size_t total = static_cast<std::size_t>(std::pow(static_cast<double>(probes), static_cast<double>(std::min<std::size_t>(q, 4))));
+    const std::size_t total = static_cast<std::size_t>(
+        std::pow(static_cast<double>(probes), static_cast<double>(std::min<std::size_t>(q, 4))));
     for (std::size_t n = 0; n < total; ++n) {
       Eigen::VectorXd x = Eigen::VectorXd::Zero(k);
       std::size_t rem = n;
@@ -77,12 +80,14 @@ TargetFamily target_family(const LinearModelFit& fit, double target, const Regio
         const double t = static_cast<double>(rem % probes) / static_cast<double>(probes - 1);
         rem /= probes;
         const auto ii = static_cast<Eigen::Index>(i);
-        x(static_cast<Eigen::Index>(mf[i])) = region.lower(ii) + t * (region.upper(ii) - region.lower(ii));
+        x(static_cast<Eigen::Index>(mf[i])) =
+            region.lower(ii) + t * (region.upper(ii) - region.lower(ii));
       }
       const Eigen::VectorXd g = fit.gradient_coded(x);
       for (std::size_t i = 0; i < q; ++i) {
         const auto ii = static_cast<Eigen::Index>(i);
-        influence[i] += std::abs(g(static_cast<Eigen::Index>(mf[i]))) * (region.upper(ii) - region.lower(ii));
+        influence[i] +=
+            std::abs(g(static_cast<Eigen::Index>(mf[i]))) * (region.upper(ii) - region.lower(ii));
       }
     }
   }
@@ -109,7 +114,8 @@ TargetFamily target_family(const LinearModelFit& fit, double target, const Regio
       const double t = static_cast<double>(rem % grid) / static_cast<double>(grid - 1);
       rem /= grid;
       const auto ii = static_cast<Eigen::Index>(i);
-      x(static_cast<Eigen::Index>(mf[i])) = region.lower(ii) + t * (region.upper(ii) - region.lower(ii));
+      x(static_cast<Eigen::Index>(mf[i])) =
+          region.lower(ii) + t * (region.upper(ii) - region.lower(ii));
     }
     auto g = [&](double v) {
       x(sf) = v;

@@ -31,7 +31,8 @@ Rgb viridis(double t) {
   t = std::clamp(t, 0.0, 1.0) * static_cast<double>(stops.size() - 1);
   const auto i = std::min(static_cast<std::size_t>(t), stops.size() - 2);
   const double f = t - static_cast<double>(i);
-  return {stops[i].r + f * (stops[i + 1].r - stops[i].r), stops[i].g + f * (stops[i + 1].g - stops[i].g),
+  return {stops[i].r + f * (stops[i + 1].r - stops[i].r),
+          stops[i].g + f * (stops[i + 1].g - stops[i].g),
           stops[i].b + f * (stops[i + 1].b - stops[i].b)};
 }
 
@@ -63,13 +64,15 @@ struct Canvas {
         cr(cairo_create(surface.get()), cairo_destroy) {
     cairo_set_source_rgb(cr.get(), 1, 1, 1);
     cairo_paint(cr.get());
-    cairo_select_font_face(cr.get(), "sans-serif", CAIRO_FONT_SLANT_NORMAL, CAIRO_FONT_WEIGHT_NORMAL);
+    cairo_select_font_face(cr.get(), "sans-serif", CAIRO_FONT_SLANT_NORMAL,
+                           CAIRO_FONT_WEIGHT_NORMAL);
   }
   void save(const std::filesystem::path& png) {
     cairo_surface_flush(surface.get());
     const cairo_status_t st = cairo_surface_write_to_png(surface.get(), png.string().c_str());
     if (st != CAIRO_STATUS_SUCCESS) {
-      throw std::runtime_error(png.string() + ": cannot write PNG (" + cairo_status_to_string(st) + ")");
+      throw std::runtime_error(png.string() + ": cannot write PNG (" + cairo_status_to_string(st) +
+                               ")");
     }
   }
 };
@@ -90,7 +93,9 @@ void text(cairo_t* cr, const std::string& s, double x, double y, double size, do
   cairo_restore(cr);
 }
 
-std::string axis_label(const Factor& f) { return f.name + " [" + f.unit + "]"; }
+std::string axis_label(const Factor& f) {
+  return f.name + " [" + f.unit + "]";
+}
 
 }  // namespace
 
@@ -177,7 +182,8 @@ void plot_pareto(const LinearModelFit& fit, const std::filesystem::path& png, do
   cairo_stroke(cr);
   cairo_set_dash(cr, nullptr, 0, 0);
   char buf[96];
-  std::snprintf(buf, sizeof buf, "t(%.3g, %g df) = %.3f", 1.0 - 0.5 * alpha, fit.residual_df(), t_crit);
+  std::snprintf(buf, sizeof buf, "t(%.3g, %g df) = %.3f", 1.0 - 0.5 * alpha, fit.residual_df(),
+                t_crit);
   text(cr, buf, xpix(t_crit) + 6, top - 10, 13, 0.0, 1.0);
   cairo_set_source_rgb(cr, 0.2, 0.2, 0.2);
   cairo_set_line_width(cr, 1.0);
@@ -190,7 +196,8 @@ void plot_pareto(const LinearModelFit& fit, const std::filesystem::path& png, do
 void plot_contour(const LinearModelFit& fit, const std::filesystem::path& png,
                   const ContourOptions& o) {
   const auto k = static_cast<Eigen::Index>(fit.factors().size());
-  if (o.x_factor >= fit.factors().size() || o.y_factor >= fit.factors().size() || o.x_factor == o.y_factor) {
+  if (o.x_factor >= fit.factors().size() || o.y_factor >= fit.factors().size() ||
+      o.x_factor == o.y_factor) {
     throw std::invalid_argument("contour: x and y must be two different factors of the design");
   }
   Eigen::VectorXd base = o.hold.size() == k ? o.hold : Eigen::VectorXd::Zero(k);
@@ -201,7 +208,8 @@ void plot_contour(const LinearModelFit& fit, const std::filesystem::path& png,
   // points beyond it widen to the largest coded distance used.
   double cmax = lim;
   for (Eigen::Index i = 0; i < fit.coded_points().rows(); ++i) {
-    cmax = std::max({cmax, std::abs(fit.coded_points()(i, xf)), std::abs(fit.coded_points()(i, yf))});
+    cmax =
+        std::max({cmax, std::abs(fit.coded_points()(i, xf)), std::abs(fit.coded_points()(i, yf))});
   }
   const double x0 = fit.to_actual(o.x_factor, -cmax), x1 = fit.to_actual(o.x_factor, cmax);
   const double y0 = fit.to_actual(o.y_factor, -cmax), y1 = fit.to_actual(o.y_factor, cmax);
@@ -243,8 +251,8 @@ void plot_contour(const LinearModelFit& fit, const std::filesystem::path& png,
         const double nb = std::max(1.0, (lev1 - lev0) / step - 1.0);
         const Rgb c = viridis(band / nb);
         auto* p = reinterpret_cast<std::uint32_t*>(data + py * stride) + px;
-        *p = (static_cast<std::uint32_t>(c.r * 255) << 16) | (static_cast<std::uint32_t>(c.g * 255) << 8) |
-             static_cast<std::uint32_t>(c.b * 255);
+        *p = (static_cast<std::uint32_t>(c.r * 255) << 16) |
+             (static_cast<std::uint32_t>(c.g * 255) << 8) | static_cast<std::uint32_t>(c.b * 255);
       }
     }
     cairo_surface_mark_dirty(img.get());
@@ -266,7 +274,8 @@ void plot_contour(const LinearModelFit& fit, const std::filesystem::path& png,
             const double t = (level - v[a]) / (v[b] - v[a]);
             const double cx = i + gx[a] + t * (gx[b] - gx[a]);
             const double cy = j + gy[a] + t * (gy[b] - gy[a]);
-            pts.emplace_back(px_of(x0 + (x1 - x0) * cx / (n - 1.0)), py_of(y0 + (y1 - y0) * cy / (n - 1.0)));
+            pts.emplace_back(px_of(x0 + (x1 - x0) * cx / (n - 1.0)),
+                             py_of(y0 + (y1 - y0) * cy / (n - 1.0)));
           }
         }
         for (std::size_t s = 0; s + 1 < pts.size(); s += 2) {
@@ -341,7 +350,8 @@ void plot_contour(const LinearModelFit& fit, const std::filesystem::path& png,
     text(cr, fmt(v, sy), left - 10, py_of(v), 13, 1.0, 0.5);
   }
   text(cr, axis_label(fit.factors()[o.x_factor]), left + pw / 2.0, H - 35, 15, 0.5, 0.0);
-  text(cr, axis_label(fit.factors()[o.y_factor]), 28, top + ph / 2.0, 15, 0.5, 0.5, false, -M_PI / 2);
+  text(cr, axis_label(fit.factors()[o.y_factor]), 28, top + ph / 2.0, 15, 0.5, 0.5, false,
+       -M_PI / 2);
   std::string title = o.title;
   if (title.empty()) {
     title = fit.response_name() + " over " + fit.factors()[o.x_factor].name + " and " +
@@ -354,7 +364,8 @@ void plot_contour(const LinearModelFit& fit, const std::filesystem::path& png,
     if (f == o.x_factor || f == o.y_factor) continue;
     char buf[96];
     std::snprintf(buf, sizeof buf, "%s%s = %.4g", held.empty() ? "held: " : ", ",
-                  fit.factors()[f].name.c_str(), fit.to_actual(f, base(static_cast<Eigen::Index>(f))));
+                  fit.factors()[f].name.c_str(),
+                  fit.to_actual(f, base(static_cast<Eigen::Index>(f))));
     held += buf;
   }
   if (o.target) {
@@ -378,7 +389,8 @@ void plot_contour(const LinearModelFit& fit, const std::filesystem::path& png,
   cairo_stroke(cr);
   const int label_every = bands > 12 ? 2 : 1;
   for (int b = 0; b <= bands; b += label_every) {
-    text(cr, fmt(lev0 + b * step, step), cb_x + cb_w + 6, top + ph - ph * b / static_cast<double>(bands), 12, 0.0, 0.5);
+    text(cr, fmt(lev0 + b * step, step), cb_x + cb_w + 6,
+         top + ph - ph * b / static_cast<double>(bands), 12, 0.0, 0.5);
   }
   text(cr, fit.response_name(), cb_x + cb_w / 2, top - 10, 13, 0.5, 1.0);
   cv.save(png);

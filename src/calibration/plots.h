@@ -14,8 +14,8 @@ namespace seedsim::calibration {
 
 /// Horizontal bars of |t| = |b / se(b)| for every term, largest first, with the two-sided
 /// critical t at `alpha` drawn as a reference line; significant bars are filled darker.
-void plot_pareto(const LinearModelFit& fit, const std::filesystem::path& png,
-                 double alpha = 0.05, const std::string& title = "");
+void plot_pareto(const LinearModelFit& fit, const std::filesystem::path& png, double alpha = 0.05,
+                 const std::string& title = "");
 
 struct ContourOptions {
   std::size_t x_factor = 0;  ///< design factor index on the horizontal axis

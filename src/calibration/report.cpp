@@ -51,7 +51,8 @@ std::string anova_text(const LinearModelFit& fit) {
     << pad("p", 10) << "\n";
   for (const AnovaRow& r : fit.anova()) {
     std::string mark;
-    if (!std::isnan(r.p) && r.source != "Lack of fit") mark = r.p < 0.01 ? " **" : r.p < 0.05 ? " *" : "";
+    if (!std::isnan(r.p) && r.source != "Lack of fit")
+      mark = r.p < 0.01 ? " **" : r.p < 0.05 ? " *" : "";
     o << pad(r.source, w, false) << pad(num(r.ss), 12) << pad(num(r.df, "%.0f"), 5)
       << pad(num(r.ms), 12) << pad(num(r.f, "%.3f"), 10) << pad(pval(r.p), 10) << mark << "\n";
   }
@@ -82,13 +83,18 @@ nlohmann::json fit_json(const LinearModelFit& fit) {
   j["confidence"] = fit.confidence();
   nlohmann::json factors = nlohmann::json::array();
   for (const Factor& f : fit.factors()) {
-    factors.push_back({{"name", f.name}, {"unit", f.unit}, {"low", f.low}, {"high", f.high}, {"dummy", f.dummy}});
+    factors.push_back(
+        {{"name", f.name}, {"unit", f.unit}, {"low", f.low}, {"high", f.high}, {"dummy", f.dummy}});
   }
   j["factors"] = factors;
   j["coded_limit"] = fit.coded_limit();
   for (const AnovaRow& r : fit.anova()) {
-    j["anova"].push_back({{"source", r.source}, {"ss", jnum(r.ss)}, {"df", jnum(r.df)},
-                          {"ms", jnum(r.ms)}, {"f", jnum(r.f)}, {"p", jnum(r.p)}});
+    j["anova"].push_back({{"source", r.source},
+                          {"ss", jnum(r.ss)},
+                          {"df", jnum(r.df)},
+                          {"ms", jnum(r.ms)},
+                          {"f", jnum(r.f)},
+                          {"p", jnum(r.p)}});
   }
   j["r_squared"] = jnum(fit.r_squared());
   j["adjusted_r_squared"] = jnum(fit.adjusted_r_squared());
@@ -96,13 +102,18 @@ nlohmann::json fit_json(const LinearModelFit& fit) {
   j["press"] = jnum(fit.press());
   j["residual_std"] = jnum(fit.residual_std());
   for (const Coefficient& c : fit.coefficients()) {
-    j["coefficients_coded"].push_back({{"term", c.term}, {"estimate", c.estimate},
-                                       {"std_error", jnum(c.std_error)}, {"t", jnum(c.t)},
-                                       {"p", jnum(c.p)}, {"ci_low", jnum(c.ci_low)},
-                                       {"ci_high", jnum(c.ci_high)}, {"vif", jnum(c.vif)}});
+    j["coefficients_coded"].push_back({{"term", c.term},
+                                       {"estimate", c.estimate},
+                                       {"std_error", jnum(c.std_error)},
+                                       {"t", jnum(c.t)},
+                                       {"p", jnum(c.p)},
+                                       {"ci_low", jnum(c.ci_low)},
+                                       {"ci_high", jnum(c.ci_high)},
+                                       {"vif", jnum(c.vif)}});
   }
   for (const ActualCoefficient& c : fit.coefficients_actual()) {
-    j["coefficients_actual"].push_back({{"term", c.term}, {"powers", c.powers}, {"value", c.value}});
+    j["coefficients_actual"].push_back(
+        {{"term", c.term}, {"powers", c.powers}, {"value", c.value}});
   }
   return j;
 }
@@ -140,7 +151,8 @@ std::string family_text(const LinearModelFit& fit, const TargetFamily& family,
 }
 
 nlohmann::json family_json(const LinearModelFit& fit, const TargetFamily& family,
-                           const std::optional<Selection>& selection, const std::string& criterion) {
+                           const std::optional<Selection>& selection,
+                           const std::string& criterion) {
   nlohmann::json j;
   j["target"] = family.target;
   j["solved_factor"] = fit.factors()[family.solved_factor].name;

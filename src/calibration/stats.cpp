@@ -8,7 +8,8 @@
 namespace seedsim::calibration {
 
 double f_upper_tail(double f, double df1, double df2) {
-  if (!(df1 > 0.0) || !(df2 > 0.0) || std::isnan(f)) return std::numeric_limits<double>::quiet_NaN();
+  if (!(df1 > 0.0) || !(df2 > 0.0) || std::isnan(f))
+    return std::numeric_limits<double>::quiet_NaN();
   if (std::isinf(f)) return 0.0;
   if (f <= 0.0) return 1.0;
   const boost::math::fisher_f_distribution<double> dist(df1, df2);

@@ -13,7 +13,9 @@ class InputError : public std::runtime_error {
  public:
   InputError(const std::filesystem::path& file, std::size_t line, std::size_t column,
              const std::string& what)
-      : std::runtime_error(format(file, line, column, what)), file_(file), line_(line),
+      : std::runtime_error(format(file, line, column, what)),
+        file_(file),
+        line_(line),
         column_(column) {}
   InputError(const std::filesystem::path& file, std::size_t line, const std::string& what)
       : InputError(file, line, 0, what) {}
@@ -25,8 +27,8 @@ class InputError : public std::runtime_error {
   std::size_t column() const { return column_; }  ///< 1-based; 0 when not about one column
 
  private:
-  static std::string format(const std::filesystem::path& file, std::size_t line,
-                            std::size_t column, const std::string& what) {
+  static std::string format(const std::filesystem::path& file, std::size_t line, std::size_t column,
+                            const std::string& what) {
     // Built by append(), not operator+ chains: GCC 12 raises a false -Wrestrict on those.
     std::string s = file.string();
     if (line > 0) s.append(":").append(std::to_string(line));

@@ -42,8 +42,7 @@ CsvWriter::CsvWriter(std::filesystem::path path, std::vector<std::string> column
       start = end + 1;
     }
   }
-  for (std::size_t i = 0; i < columns.size(); ++i)
-    out_ << (i ? "," : "") << csv_escape(columns[i]);
+  for (std::size_t i = 0; i < columns.size(); ++i) out_ << (i ? "," : "") << csv_escape(columns[i]);
   out_ << '\n';
   if (!out_) throw InputError(path_, "cannot write the CSV file");
 }
@@ -55,9 +54,12 @@ void CsvWriter::row(const std::vector<Cell>& cells) {
   std::string line;
   for (std::size_t i = 0; i < cells.size(); ++i) {
     if (i) line += ',';
-    if (const auto* d = std::get_if<double>(&cells[i])) line += format_double(*d);
-    else if (const auto* n = std::get_if<std::int64_t>(&cells[i])) line += std::to_string(*n);
-    else line += csv_escape(std::get<std::string>(cells[i]));
+    if (const auto* d = std::get_if<double>(&cells[i]))
+      line += format_double(*d);
+    else if (const auto* n = std::get_if<std::int64_t>(&cells[i]))
+      line += std::to_string(*n);
+    else
+      line += csv_escape(std::get<std::string>(cells[i]));
   }
   line += '\n';
   out_ << line;

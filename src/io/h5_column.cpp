@@ -24,7 +24,8 @@ Column create_column(hid_t group, const std::string& group_path, const std::stri
     max_dims.push_back(spec.inner[i]);
     hsize_t rest = 1;
     for (std::size_t j = i + 1; j < spec.inner.size(); ++j) rest *= spec.inner[j];
-    const hsize_t room = std::max<hsize_t>(1, max_chunk_values / (values * std::max<hsize_t>(1, rest)));
+    const hsize_t room =
+        std::max<hsize_t>(1, max_chunk_values / (values * std::max<hsize_t>(1, rest)));
     const hsize_t c = std::clamp<hsize_t>(spec.inner[i], 1, room);
     chunk.push_back(c);
     values *= c;
@@ -53,10 +54,9 @@ Column create_column(hid_t group, const std::string& group_path, const std::stri
     check_status(H5Pset_fill_value(dcpl.get(), spec.fill_type, spec.fill), file,
                  "cannot set the fill value of " + full);
   Column column;
-  column.dataset =
-      dataset_handle(H5Dcreate2(group, name.c_str(), spec.file_type, space.get(), H5P_DEFAULT,
-                                dcpl.get(), H5P_DEFAULT),
-                     file, "cannot create dataset " + full);
+  column.dataset = dataset_handle(H5Dcreate2(group, name.c_str(), spec.file_type, space.get(),
+                                             H5P_DEFAULT, dcpl.get(), H5P_DEFAULT),
+                                  file, "cannot create dataset " + full);
   column.inner = spec.inner;
   column.rows = 0;
   column.name = full;
@@ -123,9 +123,9 @@ void read_rows(const Column& column, hsize_t first, hsize_t count, hid_t mem_typ
   if (first + count > column.rows)
     fail(file, "dataset " + column.name + " has fewer rows than the frame counter says");
   auto [file_space, mem_space] = row_selection(column, first, count, file);
-  check_status(H5Dread(column.dataset.get(), mem_type, mem_space.get(), file_space.get(),
-                       H5P_DEFAULT, data),
-               file, "cannot read dataset " + column.name);
+  check_status(
+      H5Dread(column.dataset.get(), mem_type, mem_space.get(), file_space.get(), H5P_DEFAULT, data),
+      file, "cannot read dataset " + column.name);
 }
 
 void write_fixed(hid_t group, const std::string& name, hid_t file_type, hid_t mem_type,

@@ -25,7 +25,7 @@ struct ColumnSpec {
   int gzip_level = 0;
   const void* fill = nullptr;  ///< fill value in file_type's memory twin, or nullptr
   hid_t fill_type = H5I_INVALID_HID;
-  std::string unit;            ///< stored as the dataset attribute "unit" when not empty
+  std::string unit;  ///< stored as the dataset attribute "unit" when not empty
   /// Allocate chunks when the extent grows, not when first written, so that writing rows
   /// into the allocated extent changes no metadata (ignored with gzip: a compressed chunk is
   /// reallocated on every write anyway).

@@ -91,24 +91,23 @@ namespace {
 void delete_if_exists(hid_t object, const std::string& name, const std::filesystem::path& file) {
   const htri_t exists = H5Aexists(object, name.c_str());
   if (exists < 0) fail(file, "cannot query attribute '" + name + "'");
-  if (exists > 0) check_status(H5Adelete(object, name.c_str()), file,
-                               "cannot replace attribute '" + name + "'");
+  if (exists > 0)
+    check_status(H5Adelete(object, name.c_str()), file, "cannot replace attribute '" + name + "'");
 }
 
 void write_attribute(hid_t object, const std::string& name, hid_t file_type, hid_t mem_type,
                      const std::vector<hsize_t>& dims, const void* data,
                      const std::filesystem::path& file) {
   delete_if_exists(object, name, file);
-  Handle space = dims.empty()
-                     ? dataspace_handle(H5Screate(H5S_SCALAR), file, "cannot create a dataspace")
-                     : dataspace_handle(H5Screate_simple(static_cast<int>(dims.size()),
-                                                         dims.data(), nullptr),
-                                        file, "cannot create a dataspace");
+  Handle space =
+      dims.empty()
+          ? dataspace_handle(H5Screate(H5S_SCALAR), file, "cannot create a dataspace")
+          : dataspace_handle(H5Screate_simple(static_cast<int>(dims.size()), dims.data(), nullptr),
+                             file, "cannot create a dataspace");
   Handle attr = attribute_handle(
       H5Acreate2(object, name.c_str(), file_type, space.get(), H5P_DEFAULT, H5P_DEFAULT), file,
       "cannot create attribute '" + name + "'");
-  check_status(H5Awrite(attr.get(), mem_type, data), file,
-               "cannot write attribute '" + name + "'");
+  check_status(H5Awrite(attr.get(), mem_type, data), file, "cannot write attribute '" + name + "'");
   check_status(attr.close(), file, "cannot close attribute '" + name + "'");
 }
 
@@ -145,8 +144,8 @@ void write_int64_attribute(hid_t object, const std::string& name, std::int64_t v
 void write_double_array_attribute(hid_t object, const std::string& name,
                                   const std::vector<double>& values,
                                   const std::filesystem::path& file) {
-  write_attribute(object, name, H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, {values.size()},
-                  values.data(), file);
+  write_attribute(object, name, H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, {values.size()}, values.data(),
+                  file);
 }
 
 void write_int64_array_attribute(hid_t object, const std::string& name,

@@ -123,8 +123,7 @@ struct Box {
 class Painter {
  public:
   explicit Painter(cairo_t* cr) : cr_(cr) {
-    cairo_select_font_face(cr_, "DejaVu Sans", CAIRO_FONT_SLANT_NORMAL,
-                           CAIRO_FONT_WEIGHT_NORMAL);
+    cairo_select_font_face(cr_, "DejaVu Sans", CAIRO_FONT_SLANT_NORMAL, CAIRO_FONT_WEIGHT_NORMAL);
   }
   void font(double size, bool bold = false) {
     cairo_select_font_face(cr_, "DejaVu Sans", CAIRO_FONT_SLANT_NORMAL,
@@ -181,8 +180,7 @@ void draw_plot(cairo_t* cr, const PlotSpec& spec, double width, double height) {
   for (const auto& t : yt) y_tick_width = std::max(y_tick_width, p.text_width(t.label));
   const double margin = 14 * u + 6;
   const Box b{margin + (spec.y_label.empty() ? 0 : f_label * 1.6) + y_tick_width + 10 * u,
-              margin + (spec.title.empty() ? 0 : f_title * 1.8),
-              width - margin - 16 * u,
+              margin + (spec.title.empty() ? 0 : f_title * 1.8), width - margin - 16 * u,
               height - margin - f_tick * 1.8 - (spec.x_label.empty() ? 0 : f_label * 1.8)};
   auto px = [&](double v) { return b.x0 + (v - ax.lo) / (ax.hi - ax.lo) * (b.x1 - b.x0); };
   auto py = [&](double v) { return b.y1 - (v - ay.lo) / (ay.hi - ay.lo) * (b.y1 - b.y0); };
@@ -238,8 +236,10 @@ void draw_plot(cairo_t* cr, const PlotSpec& spec, double width, double height) {
         }
         const double x = px(ax.to_axis(s.x[i]));
         const double y = py(ay.to_axis(s.y[i]));
-        if (pen_down) cairo_line_to(cr, x, y);
-        else cairo_move_to(cr, x, y);
+        if (pen_down)
+          cairo_line_to(cr, x, y);
+        else
+          cairo_move_to(cr, x, y);
         pen_down = true;
       }
       cairo_stroke(cr);
@@ -259,8 +259,8 @@ void draw_plot(cairo_t* cr, const PlotSpec& spec, double width, double height) {
   // Frame.
   cairo_set_source_rgb(cr, 0.15, 0.15, 0.15);
   cairo_set_line_width(cr, std::max(1.0, 1.2 * u));
-  cairo_rectangle(cr, std::round(b.x0) + 0.5, std::round(b.y0) + 0.5,
-                  std::round(b.x1 - b.x0), std::round(b.y1 - b.y0));
+  cairo_rectangle(cr, std::round(b.x0) + 0.5, std::round(b.y0) + 0.5, std::round(b.x1 - b.x0),
+                  std::round(b.y1 - b.y0));
   cairo_stroke(cr);
 
   // Title and axis labels.
@@ -291,10 +291,10 @@ void draw_plot(cairo_t* cr, const PlotSpec& spec, double width, double height) {
     double x0 = b.x1 - w - 10 * u;
     double y0 = b.y0 + 10 * u;
     std::size_t fewest = std::numeric_limits<std::size_t>::max();
-    for (const auto& [cx, cy] : {std::pair{b.x1 - w - 10 * u, b.y0 + 10 * u},
-                                 std::pair{b.x0 + 10 * u, b.y0 + 10 * u},
-                                 std::pair{b.x1 - w - 10 * u, b.y1 - h - 10 * u},
-                                 std::pair{b.x0 + 10 * u, b.y1 - h - 10 * u}}) {
+    for (const auto& [cx, cy] :
+         {std::pair{b.x1 - w - 10 * u, b.y0 + 10 * u}, std::pair{b.x0 + 10 * u, b.y0 + 10 * u},
+          std::pair{b.x1 - w - 10 * u, b.y1 - h - 10 * u},
+          std::pair{b.x0 + 10 * u, b.y1 - h - 10 * u}}) {
       std::size_t hidden = 0;
       for (const auto& s : spec.series)
         for (std::size_t i = 0; i < s.x.size(); ++i) {

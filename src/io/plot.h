@@ -12,7 +12,7 @@ namespace seedsim::io {
 
 struct Series {
   enum class Style { Line, Points, LinePoints };
-  std::string label;  ///< legend text; series with an empty label are left out of the legend
+  std::string label;         ///< legend text; series with an empty label are left out of the legend
   std::vector<double> x, y;  ///< same length; a NaN breaks a line
   Style style = Style::Line;
 };

@@ -50,14 +50,15 @@ TrajectoryReader::TrajectoryReader(const std::filesystem::path& h5_path)
                    "cannot disable file locking");
   const hid_t id = H5Fopen(h5_path.c_str(), H5F_ACC_RDONLY, fapl.get());
   if (id < 0)
-    throw InputError(h5_path, "cannot open the trajectory file (HDF5: " +
-                                  h5::take_error_message() + ")");
+    throw InputError(h5_path,
+                     "cannot open the trajectory file (HDF5: " + h5::take_error_message() + ")");
   d.file = h5::Handle(id, H5Fclose);
   const hid_t root = d.file.get();
   const auto format = h5::read_string_attribute(root, "format", h5_path);
   if (!format || *format != "seedsim-trajectory")
-    throw InputError(h5_path, "is not a seedsim trajectory (no root attribute "
-                              "format = \"seedsim-trajectory\")");
+    throw InputError(h5_path,
+                     "is not a seedsim trajectory (no root attribute "
+                     "format = \"seedsim-trajectory\")");
 
   {
     h5::Handle g = h5::group_handle(H5Gopen2(root, "bodies", H5P_DEFAULT), h5_path,
@@ -67,12 +68,11 @@ TrajectoryReader::TrajectoryReader(const std::filesystem::path& h5_path)
     d.bodies.bounding_radius =
         read_all<double>(g.get(), "bounding_radius", H5T_NATIVE_DOUBLE, h5_path);
     d.bodies.sphere_body = read_all<int>(g.get(), "sphere_body", H5T_NATIVE_INT, h5_path);
-    d.bodies.sphere_radius =
-        read_all<double>(g.get(), "sphere_radius", H5T_NATIVE_DOUBLE, h5_path);
+    d.bodies.sphere_radius = read_all<double>(g.get(), "sphere_radius", H5T_NATIVE_DOUBLE, h5_path);
   }
 
-  h5::Handle fg = h5::group_handle(H5Gopen2(root, "frames", H5P_DEFAULT), h5_path,
-                                   "cannot open group /frames");
+  h5::Handle fg =
+      h5::group_handle(H5Gopen2(root, "frames", H5P_DEFAULT), h5_path, "cannot open group /frames");
   std::optional<std::int64_t> counter;
   if (h5::link_exists(fg.get(), "frame_count")) {
     std::int64_t value = 0;
@@ -90,8 +90,8 @@ TrajectoryReader::TrajectoryReader(const std::filesystem::path& h5_path)
     d.sphere_position = h5::open_column(fg.get(), "/frames", "sphere_position", h5_path);
   // The counter is the truth; the extents can only be larger (a frame being written).
   hsize_t rows = std::numeric_limits<hsize_t>::max();
-  for (const h5::Column* c : {&d.time, &d.step, &d.position, &d.orientation, &d.velocity,
-                              &d.angular_velocity})
+  for (const h5::Column* c :
+       {&d.time, &d.step, &d.position, &d.orientation, &d.velocity, &d.angular_velocity})
     rows = std::min(rows, c->rows);
   if (d.sphere_position.dataset.valid()) rows = std::min(rows, d.sphere_position.rows);
   if (*counter < 0 || static_cast<hsize_t>(*counter) > rows)
@@ -105,14 +105,13 @@ TrajectoryReader::TrajectoryReader(const std::filesystem::path& h5_path)
     H5G_info_t info{};
     h5::check_status(H5Gget_info(sg.get(), &info), h5_path, "cannot list /frames/scalars");
     for (hsize_t i = 0; i < info.nlinks; ++i) {
-      const ssize_t len = H5Lget_name_by_idx(sg.get(), ".", H5_INDEX_NAME, H5_ITER_INC, i,
-                                             nullptr, 0, H5P_DEFAULT);
+      const ssize_t len =
+          H5Lget_name_by_idx(sg.get(), ".", H5_INDEX_NAME, H5_ITER_INC, i, nullptr, 0, H5P_DEFAULT);
       if (len < 0) h5::fail(h5_path, "cannot list /frames/scalars");
       std::string name(static_cast<std::size_t>(len), '\0');
       H5Lget_name_by_idx(sg.get(), ".", H5_INDEX_NAME, H5_ITER_INC, i, name.data(),
                          static_cast<std::size_t>(len) + 1, H5P_DEFAULT);
-      d.scalars.emplace_back(name,
-                             h5::open_column(sg.get(), "/frames/scalars", name, h5_path));
+      d.scalars.emplace_back(name, h5::open_column(sg.get(), "/frames/scalars", name, h5_path));
     }
   }
 
@@ -140,12 +139,24 @@ TrajectoryReader::~TrajectoryReader() = default;
 TrajectoryReader::TrajectoryReader(TrajectoryReader&&) noexcept = default;
 TrajectoryReader& TrajectoryReader::operator=(TrajectoryReader&&) noexcept = default;
 
-std::int64_t TrajectoryReader::frame_count() const { return impl_->frames; }
-std::size_t TrajectoryReader::body_count() const { return impl_->bodies.type.size(); }
-std::size_t TrajectoryReader::sphere_count() const { return impl_->bodies.sphere_body.size(); }
-bool TrajectoryReader::has_contacts() const { return impl_->contacts; }
-const BodyTable& TrajectoryReader::bodies() const { return impl_->bodies; }
-const std::filesystem::path& TrajectoryReader::path() const { return impl_->path; }
+std::int64_t TrajectoryReader::frame_count() const {
+  return impl_->frames;
+}
+std::size_t TrajectoryReader::body_count() const {
+  return impl_->bodies.type.size();
+}
+std::size_t TrajectoryReader::sphere_count() const {
+  return impl_->bodies.sphere_body.size();
+}
+bool TrajectoryReader::has_contacts() const {
+  return impl_->contacts;
+}
+const BodyTable& TrajectoryReader::bodies() const {
+  return impl_->bodies;
+}
+const std::filesystem::path& TrajectoryReader::path() const {
+  return impl_->path;
+}
 
 Frame TrajectoryReader::frame(std::int64_t index) const {
   const Impl& d = *impl_;

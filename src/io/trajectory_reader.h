@@ -20,7 +20,7 @@ struct Frame {
   double time = 0;
   std::int64_t step = 0;
   std::vector<double> positions, orientations, velocities, angular_velocities, sphere_positions;
-  std::vector<ContactRecord> contacts;  ///< empty when the file has no contacts
+  std::vector<ContactRecord> contacts;                  ///< empty when the file has no contacts
   std::vector<std::pair<std::string, double>> scalars;  ///< in scalar_names() order
 };
 
@@ -43,8 +43,8 @@ class TrajectoryReader {
   /// Frame index in [0, frame_count()); throws std::out_of_range otherwise.
   Frame frame(std::int64_t index) const;
 
-  std::vector<double> times() const;         ///< (unit: s) one per frame
-  std::vector<std::int64_t> steps() const;   ///< one per frame
+  std::vector<double> times() const;        ///< (unit: s) one per frame
+  std::vector<std::int64_t> steps() const;  ///< one per frame
   std::vector<std::string> scalar_names() const;
   /// One value per frame; throws std::out_of_range for an unknown name.
   std::vector<double> scalar_series(const std::string& name) const;

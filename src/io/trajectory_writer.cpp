@@ -62,8 +62,7 @@ h5::Handle file_access(const std::filesystem::path& file) {
 void require_size(std::size_t got, std::size_t want, const char* what) {
   if (got != want)
     throw std::invalid_argument(std::string("TrajectoryWriter::append_frame: ") + what + " has " +
-                                std::to_string(got) + " values, expected " +
-                                std::to_string(want));
+                                std::to_string(got) + " values, expected " + std::to_string(want));
 }
 
 bool valid_h5_name(const std::string& name) {
@@ -116,8 +115,7 @@ struct TrajectoryWriter::Impl {
 };
 
 std::vector<h5::Column*> TrajectoryWriter::Impl::frame_columns() {
-  std::vector<h5::Column*> out{&time, &step, &position, &orientation, &velocity,
-                               &angular_velocity};
+  std::vector<h5::Column*> out{&time, &step, &position, &orientation, &velocity, &angular_velocity};
   if (m > 0) out.push_back(&sphere_position);
   for (auto& entry : scalars) out.push_back(&entry.second);
   return out;
@@ -125,8 +123,8 @@ std::vector<h5::Column*> TrajectoryWriter::Impl::frame_columns() {
 
 std::vector<h5::Column*> TrajectoryWriter::Impl::contact_columns() {
   if (!options.write_contacts) return {};
-  return {&body_i, &child_i, &body_j, &child_j, &point, &normal_force, &tangential_force,
-          &overlap, &branch};
+  return {&body_i,       &child_i,          &body_j,  &child_j, &point,
+          &normal_force, &tangential_force, &overlap, &branch};
 }
 
 void TrajectoryWriter::Impl::resize_all(hsize_t rows, bool force) {
@@ -146,8 +144,8 @@ void TrajectoryWriter::Impl::create(const BodyTable& bodies) {
   h5::Handle fapl = file_access(h5_path);
   const hid_t id = H5Fcreate(h5_path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, fapl.get());
   if (id < 0)
-    throw InputError(h5_path, "cannot create the trajectory file (HDF5: " +
-                                  h5::take_error_message() + ")");
+    throw InputError(h5_path,
+                     "cannot create the trajectory file (HDF5: " + h5::take_error_message() + ")");
   file = h5::Handle(id, H5Fclose);
   const hid_t root = file.get();
   h5::write_string_attribute(root, "format", kFormatName, h5_path);
@@ -155,13 +153,13 @@ void TrajectoryWriter::Impl::create(const BodyTable& bodies) {
   h5::write_string_attribute(root, "seedsim_version", SEEDSIM_VERSION, h5_path);
 
   {
-    h5::Handle g = h5::group_handle(
-        H5Gcreate2(root, "bodies", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), h5_path,
-        "cannot create group /bodies");
+    h5::Handle g =
+        h5::group_handle(H5Gcreate2(root, "bodies", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), h5_path,
+                         "cannot create group /bodies");
     h5::write_fixed(g.get(), "type", H5T_STD_I32LE, H5T_NATIVE_INT, n, bodies.type.data(), "",
                     h5_path);
-    h5::write_fixed(g.get(), "mass", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, n, bodies.mass.data(),
-                    "kg", h5_path);
+    h5::write_fixed(g.get(), "mass", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, n, bodies.mass.data(), "kg",
+                    h5_path);
     h5::write_fixed(g.get(), "bounding_radius", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, n,
                     bodies.bounding_radius.data(), "m", h5_path);
     h5::write_fixed(g.get(), "sphere_body", H5T_STD_I32LE, H5T_NATIVE_INT, m,
@@ -170,14 +168,13 @@ void TrajectoryWriter::Impl::create(const BodyTable& bodies) {
                     bodies.sphere_radius.data(), "m", h5_path);
   }
 
-  frames_group = h5::group_handle(
-      H5Gcreate2(root, "frames", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), h5_path,
-      "cannot create group /frames");
+  frames_group = h5::group_handle(H5Gcreate2(root, "frames", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
+                                  h5_path, "cannot create group /frames");
   const hid_t fg = frames_group.get();
   const int gz = options.compression_level;
-  time = h5::create_column(fg, "/frames", "time",
-                           {H5T_IEEE_F64LE, {}, kSeriesChunk, 0, nullptr, H5I_INVALID_HID, "s", true},
-                           h5_path);
+  time = h5::create_column(
+      fg, "/frames", "time",
+      {H5T_IEEE_F64LE, {}, kSeriesChunk, 0, nullptr, H5I_INVALID_HID, "s", true}, h5_path);
   step = h5::create_column(fg, "/frames", "step",
                            {H5T_STD_I64LE, {}, kSeriesChunk, 0, nullptr, H5I_INVALID_HID, "", true},
                            h5_path);
@@ -189,9 +186,9 @@ void TrajectoryWriter::Impl::create(const BodyTable& bodies) {
       fg, "/frames", "orientation",
       {H5T_IEEE_F64LE, {n, 4}, 1, gz, nullptr, H5I_INVALID_HID, "1 (quaternion w, x, y, z)", true},
       h5_path);
-  velocity = h5::create_column(fg, "/frames", "velocity",
-                               {H5T_IEEE_F64LE, {n, 3}, 1, gz, nullptr, H5I_INVALID_HID, "m/s", true},
-                               h5_path);
+  velocity = h5::create_column(
+      fg, "/frames", "velocity",
+      {H5T_IEEE_F64LE, {n, 3}, 1, gz, nullptr, H5I_INVALID_HID, "m/s", true}, h5_path);
   angular_velocity = h5::create_column(
       fg, "/frames", "angular_velocity",
       {H5T_IEEE_F64LE, {n, 3}, 1, gz, nullptr, H5I_INVALID_HID, "rad/s", true}, h5_path);
@@ -199,9 +196,8 @@ void TrajectoryWriter::Impl::create(const BodyTable& bodies) {
     sphere_position = h5::create_column(
         fg, "/frames", "sphere_position",
         {H5T_IEEE_F64LE, {m, 3}, 1, gz, nullptr, H5I_INVALID_HID, "m", true}, h5_path);
-  scalars_group = h5::group_handle(
-      H5Gcreate2(fg, "scalars", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), h5_path,
-      "cannot create group /frames/scalars");
+  scalars_group = h5::group_handle(H5Gcreate2(fg, "scalars", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
+                                   h5_path, "cannot create group /frames/scalars");
 
   if (options.write_contacts) {
     contact_offset = h5::create_column(
@@ -209,15 +205,15 @@ void TrajectoryWriter::Impl::create(const BodyTable& bodies) {
         {H5T_STD_I64LE, {}, kSeriesChunk, 0, nullptr, H5I_INVALID_HID, "", true}, h5_path);
     const std::int64_t zero = 0;
     h5::write_rows(contact_offset, 0, 1, H5T_NATIVE_INT64, &zero, h5_path);
-    contacts_group = h5::group_handle(
-        H5Gcreate2(root, "contacts", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), h5_path,
-        "cannot create group /contacts");
+    contacts_group =
+        h5::group_handle(H5Gcreate2(root, "contacts", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
+                         h5_path, "cannot create group /contacts");
     const hid_t cg = contacts_group.get();
     auto col = [&](const char* name, hid_t type, std::vector<hsize_t> inner, const char* unit) {
-      return h5::create_column(cg, "/contacts", name,
-                               {type, std::move(inner), kContactChunk, 0, nullptr,
-                                H5I_INVALID_HID, unit, true},
-                               h5_path);
+      return h5::create_column(
+          cg, "/contacts", name,
+          {type, std::move(inner), kContactChunk, 0, nullptr, H5I_INVALID_HID, unit, true},
+          h5_path);
     };
     body_i = col("body_i", H5T_STD_U32LE, {}, "");
     child_i = col("child_i", H5T_STD_U32LE, {}, "");
@@ -233,8 +229,7 @@ void TrajectoryWriter::Impl::create(const BodyTable& bodies) {
   // The frame counter readers trust: contiguous, so its 8 bytes sit at a fixed address and
   // updating it is one raw write that touches no metadata.
   const std::int64_t zero_frames = 0;
-  h5::write_fixed(fg, "frame_count", H5T_STD_I64LE, H5T_NATIVE_INT64, 1, &zero_frames, "",
-                  h5_path);
+  h5::write_fixed(fg, "frame_count", H5T_STD_I64LE, H5T_NATIVE_INT64, 1, &zero_frames, "", h5_path);
   frame_counter = h5::dataset_handle(H5Dopen2(fg, "frame_count", H5P_DEFAULT), h5_path,
                                      "cannot open /frames/frame_count");
   flush();
@@ -259,8 +254,8 @@ void TrajectoryWriter::Impl::reopen(const BodyTable& bodies) {
                                   ", this seedsim writes version " +
                                   std::to_string(kFormatVersion));
 
-  frames_group = h5::group_handle(H5Gopen2(root, "frames", H5P_DEFAULT), h5_path,
-                                  "cannot open group /frames");
+  frames_group =
+      h5::group_handle(H5Gopen2(root, "frames", H5P_DEFAULT), h5_path, "cannot open group /frames");
   const hid_t fg = frames_group.get();
   time = h5::open_column(fg, "/frames", "time", h5_path);
   step = h5::open_column(fg, "/frames", "step", h5_path);
@@ -276,8 +271,9 @@ void TrajectoryWriter::Impl::reopen(const BodyTable& bodies) {
   }
   if (file_n != n || file_m != m)
     throw InputError(h5_path, "holds " + std::to_string(file_n) + " bodies and " +
-                                  std::to_string(file_m) + " child spheres, the run to append has " +
-                                  std::to_string(n) + " and " + std::to_string(m));
+                                  std::to_string(file_m) +
+                                  " child spheres, the run to append has " + std::to_string(n) +
+                                  " and " + std::to_string(m));
   {
     // Same bodies in the same order: a resumed run must describe the same particles.
     h5::Handle g = h5::group_handle(H5Gopen2(root, "bodies", H5P_DEFAULT), h5_path,
@@ -287,25 +283,24 @@ void TrajectoryWriter::Impl::reopen(const BodyTable& bodies) {
     h5::read_fixed(g.get(), "type", H5T_NATIVE_INT, n, type.data(), h5_path);
     h5::read_fixed(g.get(), "mass", H5T_NATIVE_DOUBLE, n, mass.data(), h5_path);
     h5::read_fixed(g.get(), "sphere_body", H5T_NATIVE_INT, m, sphere_body.data(), h5_path);
-    h5::read_fixed(g.get(), "sphere_radius", H5T_NATIVE_DOUBLE, m, sphere_radius.data(),
-                   h5_path);
+    h5::read_fixed(g.get(), "sphere_radius", H5T_NATIVE_DOUBLE, m, sphere_radius.data(), h5_path);
     if (type != bodies.type || mass != bodies.mass || sphere_body != bodies.sphere_body ||
         sphere_radius != bodies.sphere_radius)
-      throw InputError(h5_path, "describes other bodies (type, mass or child spheres differ) "
-                                "than the run to append");
+      throw InputError(h5_path,
+                       "describes other bodies (type, mass or child spheres differ) "
+                       "than the run to append");
   }
   const bool file_contacts = h5::link_exists(root, "contacts");
   if (file_contacts != options.write_contacts)
-    throw InputError(h5_path, std::string("was written ") +
-                                  (file_contacts ? "with" : "without") +
+    throw InputError(h5_path, std::string("was written ") + (file_contacts ? "with" : "without") +
                                   " contacts; append with the same write_contacts option");
 
   frame_counter = h5::dataset_handle(H5Dopen2(fg, "frame_count", H5P_DEFAULT), h5_path,
                                      "cannot open /frames/frame_count");
   std::int64_t count = 0;
-  h5::check_status(H5Dread(frame_counter.get(), H5T_NATIVE_INT64, H5S_ALL, H5S_ALL,
-                           H5P_DEFAULT, &count),
-                   h5_path, "cannot read /frames/frame_count");
+  h5::check_status(
+      H5Dread(frame_counter.get(), H5T_NATIVE_INT64, H5S_ALL, H5S_ALL, H5P_DEFAULT, &count),
+      h5_path, "cannot read /frames/frame_count");
   if (count < 0 || static_cast<hsize_t>(count) > time.rows)
     throw InputError(h5_path, "frame counter " + std::to_string(count) +
                                   " does not match its /frames/time dataset");
@@ -336,8 +331,8 @@ void TrajectoryWriter::Impl::reopen(const BodyTable& bodies) {
       H5Lget_name_by_idx(scalars_group.get(), ".", index, H5_ITER_INC, i, name.data(),
                          static_cast<std::size_t>(used) + 1, H5P_DEFAULT);
       scalar_index[name] = scalars.size();
-      scalars.emplace_back(name, h5::open_column(scalars_group.get(), "/frames/scalars", name,
-                                                 h5_path));
+      scalars.emplace_back(name,
+                           h5::open_column(scalars_group.get(), "/frames/scalars", name, h5_path));
     }
   }
 
@@ -364,7 +359,9 @@ void TrajectoryWriter::Impl::reopen(const BodyTable& bodies) {
   frame_capacity = time.rows;
   if (file_contacts) contact_capacity = body_i.rows;
   resize_all(std::max<hsize_t>(frame_capacity, f), true);
-  if (file_contacts) resize_contacts(std::max<hsize_t>(contact_capacity, static_cast<hsize_t>(offsets.back())), true);
+  if (file_contacts)
+    resize_contacts(std::max<hsize_t>(contact_capacity, static_cast<hsize_t>(offsets.back())),
+                    true);
   flush();
 }
 
@@ -449,11 +446,13 @@ void validate_bodies(const BodyTable& b) {
   const std::size_t n = b.type.size();
   if (n == 0) throw std::invalid_argument("TrajectoryWriter: the body table is empty");
   if (b.mass.size() != n || b.bounding_radius.size() != n)
-    throw std::invalid_argument("TrajectoryWriter: BodyTable type, mass and bounding_radius "
-                                "must have one entry per body");
+    throw std::invalid_argument(
+        "TrajectoryWriter: BodyTable type, mass and bounding_radius "
+        "must have one entry per body");
   if (b.sphere_body.size() != b.sphere_radius.size())
-    throw std::invalid_argument("TrajectoryWriter: BodyTable sphere_body and sphere_radius "
-                                "must have one entry per child sphere");
+    throw std::invalid_argument(
+        "TrajectoryWriter: BodyTable sphere_body and sphere_radius "
+        "must have one entry per child sphere");
   for (const int body : b.sphere_body)
     if (body < 0 || static_cast<std::size_t>(body) >= n)
       throw std::invalid_argument("TrajectoryWriter: BodyTable sphere_body " +
@@ -479,12 +478,12 @@ TrajectoryWriter::TrajectoryWriter(std::filesystem::path h5_path, const BodyTabl
   d.options = options;
   d.n = bodies.type.size();
   d.m = bodies.sphere_body.size();
-  const auto parent = d.h5_path.has_parent_path() ? d.h5_path.parent_path()
-                                                  : std::filesystem::path(".");
+  const auto parent =
+      d.h5_path.has_parent_path() ? d.h5_path.parent_path() : std::filesystem::path(".");
   std::error_code ec;
   if (!std::filesystem::is_directory(parent, ec))
-    throw InputError(d.h5_path, "cannot create the trajectory file: directory " +
-                                    parent.string() + " does not exist");
+    throw InputError(d.h5_path, "cannot create the trajectory file: directory " + parent.string() +
+                                    " does not exist");
   if (options.append && std::filesystem::exists(d.h5_path, ec))
     d.reopen(bodies);
   else
@@ -532,8 +531,7 @@ void TrajectoryWriter::set_parameters_json(const std::string& json) {
   try {
     parsed = nlohmann::json::parse(json);
   } catch (const nlohmann::json::exception& e) {
-    throw std::invalid_argument(std::string("TrajectoryWriter::set_parameters_json: ") +
-                                e.what());
+    throw std::invalid_argument(std::string("TrajectoryWriter::set_parameters_json: ") + e.what());
   }
   h5::write_string_attribute(d.file.get(), "parameters_json", json, d.h5_path);
   if (h5::link_exists(d.file.get(), "parameters"))
@@ -598,8 +596,7 @@ void TrajectoryWriter::append_frame(const FrameView& frame) {
   h5::write_rows(d.position, f, 1, H5T_NATIVE_DOUBLE, frame.positions.data(), p);
   h5::write_rows(d.orientation, f, 1, H5T_NATIVE_DOUBLE, frame.orientations.data(), p);
   h5::write_rows(d.velocity, f, 1, H5T_NATIVE_DOUBLE, frame.velocities.data(), p);
-  h5::write_rows(d.angular_velocity, f, 1, H5T_NATIVE_DOUBLE, frame.angular_velocities.data(),
-                 p);
+  h5::write_rows(d.angular_velocity, f, 1, H5T_NATIVE_DOUBLE, frame.angular_velocities.data(), p);
   if (d.m > 0)
     h5::write_rows(d.sphere_position, f, 1, H5T_NATIVE_DOUBLE, frame.sphere_positions.data(), p);
   for (auto& [name, column] : d.scalars) {
@@ -647,9 +644,9 @@ void TrajectoryWriter::append_frame(const FrameView& frame) {
   // torn frame are ignored by readers and overwritten on resume.
   d.flush();
   const std::int64_t count = d.frames + 1;
-  h5::check_status(H5Dwrite(d.frame_counter.get(), H5T_NATIVE_INT64, H5S_ALL, H5S_ALL,
-                            H5P_DEFAULT, &count),
-                   p, "cannot write /frames/frame_count");
+  h5::check_status(
+      H5Dwrite(d.frame_counter.get(), H5T_NATIVE_INT64, H5S_ALL, H5S_ALL, H5P_DEFAULT, &count), p,
+      "cannot write /frames/frame_count");
   d.flush();
   d.frames = count;
   d.times.push_back(frame.time);
@@ -684,10 +681,10 @@ void TrajectoryWriter::close() {
   d.flush();
   d.write_xdmf();
   d.frame_counter.reset();
-  for (h5::Column* c : {&d.time, &d.step, &d.position, &d.orientation, &d.velocity,
-                        &d.angular_velocity, &d.sphere_position, &d.contact_offset, &d.body_i,
-                        &d.child_i, &d.body_j, &d.child_j, &d.point, &d.normal_force,
-                        &d.tangential_force, &d.overlap, &d.branch})
+  for (h5::Column* c :
+       {&d.time, &d.step, &d.position, &d.orientation, &d.velocity, &d.angular_velocity,
+        &d.sphere_position, &d.contact_offset, &d.body_i, &d.child_i, &d.body_j, &d.child_j,
+        &d.point, &d.normal_force, &d.tangential_force, &d.overlap, &d.branch})
     c->dataset.reset();
   d.scalars.clear();
   d.scalars_group.reset();

@@ -6,7 +6,8 @@
 // file (HDF5 metadata flushed). A process killed at any later moment leaves a file in which
 // every returned frame is readable: between two flushes HDF5 is not allowed to write metadata
 // (the metadata cache does not evict), so only raw data of the new frame reaches the disk and
-// the last flushed metadata still describes a complete file (details in trajectory_writer.cpp). The frame counter
+// the last flushed metadata still describes a complete file (details in trajectory_writer.cpp). The
+// frame counter
 // (/frames@frame_count) is updated after the frame's data; readers and resumption trust it,
 // not the dataset extents, so a half-written frame is ignored on reading and truncated on
 // resume (Options::append).
@@ -26,8 +27,8 @@ struct BodyTable {
   std::vector<double> mass;             ///< (unit: kg) per body
   std::vector<double> bounding_radius;  ///< (unit: m) per body
   /// Child spheres of all bodies (a sphere body has one), for ParaView glyphs.
-  std::vector<int> sphere_body;         ///< owning body index per child sphere
-  std::vector<double> sphere_radius;    ///< (unit: m) per child sphere
+  std::vector<int> sphere_body;       ///< owning body index per child sphere
+  std::vector<double> sphere_radius;  ///< (unit: m) per child sphere
 };
 
 /// One contact of one frame. Forces act on body_i; body_j feels the opposite.
@@ -42,8 +43,8 @@ struct ContactRecord {
 
 /// One frame, borrowed from the caller for the duration of append_frame().
 struct FrameView {
-  double time = 0;        ///< (unit: s) simulated time
-  std::int64_t step = 0;  ///< integration step index
+  double time = 0;                             ///< (unit: s) simulated time
+  std::int64_t step = 0;                       ///< integration step index
   std::span<const double> positions;           ///< N*3 (unit: m) centre of mass, world
   std::span<const double> orientations;        ///< N*4 unit quaternion (w, x, y, z)
   std::span<const double> velocities;          ///< N*3 (unit: m/s)

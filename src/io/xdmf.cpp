@@ -17,18 +17,31 @@ std::string number(double v) {
   return std::string(buffer, result.ptr);
 }
 
-std::string number(std::uint64_t v) { return std::to_string(v); }
+std::string number(std::uint64_t v) {
+  return std::to_string(v);
+}
 
 std::string escaped(const std::string& text) {
   std::string out;
   for (const char c : text) {
     switch (c) {
-      case '&': out += "&amp;"; break;
-      case '<': out += "&lt;"; break;
-      case '>': out += "&gt;"; break;
-      case '"': out += "&quot;"; break;
-      case '\'': out += "&apos;"; break;
-      default: out += c;
+      case '&':
+        out += "&amp;";
+        break;
+      case '<':
+        out += "&lt;";
+        break;
+      case '>':
+        out += "&gt;";
+        break;
+      case '"':
+        out += "&quot;";
+        break;
+      case '\'':
+        out += "&apos;";
+        break;
+      default:
+        out += c;
     }
   }
   return out;
@@ -61,8 +74,8 @@ struct Writer {
 
   // Rows [first, first + count) along dimension 0 of a dataset of shape `full`.
   void slab(int indent, const std::string& dataset, const std::vector<std::uint64_t>& full,
-            std::uint64_t first, std::uint64_t count, const std::string& number_type,
-            int precision, bool drop_first) {
+            std::uint64_t first, std::uint64_t count, const std::string& number_type, int precision,
+            bool drop_first) {
     // Per-frame slabs of (F, N, k) arrays drop the time dimension; contact slabs keep theirs.
     std::vector<std::uint64_t> counts = full;
     counts[0] = count;
@@ -84,8 +97,8 @@ struct Writer {
   }
 
   void attribute_open(int indent, const std::string& name, const std::string& type) {
-    line(indent, "<Attribute Name=\"" + name + "\" AttributeType=\"" + type +
-                     "\" Center=\"Node\">");
+    line(indent,
+         "<Attribute Name=\"" + name + "\" AttributeType=\"" + type + "\" Center=\"Node\">");
   }
 
   void polyvertex(int indent, std::uint64_t points) {

@@ -14,14 +14,14 @@
 namespace seedsim::io::detail {
 
 struct XdmfLayout {
-  std::string h5_file_name;               ///< name of the .h5, relative to the XDMF
-  std::uint64_t bodies = 0;               ///< N
-  std::uint64_t spheres = 0;              ///< M
-  std::uint64_t frame_extent = 0;         ///< first extent of the /frames arrays (>= times)
-  std::vector<double> times;              ///< (unit: s) one per complete frame
+  std::string h5_file_name;        ///< name of the .h5, relative to the XDMF
+  std::uint64_t bodies = 0;        ///< N
+  std::uint64_t spheres = 0;       ///< M
+  std::uint64_t frame_extent = 0;  ///< first extent of the /frames arrays (>= times)
+  std::vector<double> times;       ///< (unit: s) one per complete frame
   bool contacts = false;
   std::vector<std::int64_t> contact_offsets;  ///< times.size() + 1 entries when contacts
-  std::uint64_t contact_extent = 0;       ///< extent of the /contacts columns
+  std::uint64_t contact_extent = 0;           ///< extent of the /contacts columns
 };
 
 std::string xdmf_text(const XdmfLayout& layout);

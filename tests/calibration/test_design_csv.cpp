@@ -11,10 +11,12 @@ using namespace seedsim::calibration;
 namespace {
 
 Design sample() {
-  Design d = central_composite({{"static_friction", "-", 0.05, 0.2}, {"surface_energy", "J/m^2", 1, 5}},
-                               CompositeType::inscribed, 3);
+  Design d =
+      central_composite({{"static_friction", "-", 0.05, 0.2}, {"surface_energy", "J/m^2", 1, 5}},
+                        CompositeType::inscribed, 3);
   d.randomise(11);
-  evaluate(d, "angle", "deg", [](const RunPoint& p) { return 30.0 + 10.0 * p.value("static_friction"); });
+  evaluate(d, "angle", "deg",
+           [](const RunPoint& p) { return 30.0 + 10.0 * p.value("static_friction"); });
   return d;
 }
 
@@ -62,9 +64,10 @@ TEST(CalibrationDesignCsv, RoundTrip) {
 }
 
 TEST(CalibrationDesignCsv, EmptyResponseCellsAreRunsNotYetDone) {
-  const Design d = parse_design_csv(*std::make_unique<std::istringstream>(
-                                        std::string(head) + "1,1,factorial,0.1,\n2,2,factorial,0.3,NA\n"),
-                                    "x.csv");
+  const Design d =
+      parse_design_csv(*std::make_unique<std::istringstream>(
+                           std::string(head) + "1,1,factorial,0.1,\n2,2,factorial,0.3,NA\n"),
+                       "x.csv");
   EXPECT_TRUE(std::isnan(d.response("angle")->values(0)));
   EXPECT_TRUE(std::isnan(d.response("angle")->values(1)));
   EXPECT_DOUBLE_EQ(d.coded()(0, 0), -1.0);
@@ -86,7 +89,8 @@ TEST(CalibrationDesignCsv, NonNumericCellNamesLineAndColumn) {
 
 TEST(CalibrationDesignCsv, UnknownUnit) {
   const std::string msg = error_of(
-      "# factor: mu low=0.1 high=0.3\nrun,std_order,point,mu [furlong],angle [deg]\n1,1,factorial,0.1,2\n");
+      "# factor: mu low=0.1 high=0.3\nrun,std_order,point,mu [furlong],angle "
+      "[deg]\n1,1,factorial,0.1,2\n");
   EXPECT_NE(msg.find("bad.csv:2:4:"), std::string::npos) << msg;
   EXPECT_NE(msg.find("unknown unit 'furlong'"), std::string::npos) << msg;
 }
@@ -95,11 +99,14 @@ TEST(CalibrationDesignCsv, OtherMistakes) {
   EXPECT_NE(error_of("# factor: mu low=0.3 high=0.1\n").find("bad.csv:1:"), std::string::npos);
   EXPECT_NE(error_of("# factor: mu low=0.1\n").find("needs both"), std::string::npos);
   EXPECT_NE(error_of("run,std_order,point,mu [-]\n").find("no '# factor:'"), std::string::npos);
-  EXPECT_NE(error_of("# factor: mu low=0.1 high=0.3\nrun,std_order,point,nu [-]\n").find("has no column"),
+  EXPECT_NE(
+      error_of("# factor: mu low=0.1 high=0.3\nrun,std_order,point,nu [-]\n").find("has no column"),
+      std::string::npos);
+  EXPECT_NE(error_of(std::string(head) + "1,1,corner,0.1,3\n").find("bad.csv:5:3:"),
             std::string::npos);
-  EXPECT_NE(error_of(std::string(head) + "1,1,corner,0.1,3\n").find("bad.csv:5:3:"), std::string::npos);
-  EXPECT_NE(error_of(std::string(head) + "1,1,factorial,0.1,3\n2,1,factorial,0.2,3\n").find("std_order"),
-            std::string::npos);
+  EXPECT_NE(
+      error_of(std::string(head) + "1,1,factorial,0.1,3\n2,1,factorial,0.2,3\n").find("std_order"),
+      std::string::npos);
   EXPECT_NE(error_of(std::string(head)).find("no runs"), std::string::npos);
 }
 

@@ -12,7 +12,8 @@ using namespace seedsim::calibration;
 namespace {
 std::vector<Factor> factors(std::size_t k) {
   std::vector<Factor> f;
-  for (std::size_t j = 0; j < k; ++j) f.push_back(Factor{"x" + std::to_string(j + 1), "-", 0.0, 1.0});
+  for (std::size_t j = 0; j < k; ++j)
+    f.push_back(Factor{"x" + std::to_string(j + 1), "-", 0.0, 1.0});
   return f;
 }
 }  // namespace
@@ -37,16 +38,18 @@ INSTANTIATE_TEST_SUITE_P(Runs, CalibrationPlackettBurman, ::testing::Values(12u,
 
 TEST(CalibrationPlackettBurmanDesign, TwelveRunsMatchPaperTable4) {
   // Table 4's X1..X11 columns, rows 1..12 (row 13 is the centre point).
-  const int t4[12][11] = {{1, 1, -1, 1, 1, 1, -1, -1, -1, 1, -1}, {-1, 1, 1, -1, 1, 1, 1, -1, -1, -1, 1},
-                          {1, -1, 1, 1, -1, 1, 1, 1, -1, -1, -1}, {-1, 1, -1, 1, 1, -1, 1, 1, 1, -1, -1},
-                          {-1, -1, 1, -1, 1, 1, -1, 1, 1, 1, -1}, {-1, -1, -1, 1, -1, 1, 1, -1, 1, 1, 1},
-                          {1, -1, -1, -1, 1, -1, 1, 1, -1, 1, 1}, {1, 1, -1, -1, -1, 1, -1, 1, 1, -1, 1},
-                          {1, 1, 1, -1, -1, -1, 1, -1, 1, 1, -1}, {-1, 1, 1, 1, -1, -1, -1, 1, -1, 1, 1},
-                          {1, -1, 1, 1, 1, -1, -1, -1, 1, -1, 1}, {-1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1}};
+  const int t4[12][11] = {
+      {1, 1, -1, 1, 1, 1, -1, -1, -1, 1, -1}, {-1, 1, 1, -1, 1, 1, 1, -1, -1, -1, 1},
+      {1, -1, 1, 1, -1, 1, 1, 1, -1, -1, -1}, {-1, 1, -1, 1, 1, -1, 1, 1, 1, -1, -1},
+      {-1, -1, 1, -1, 1, 1, -1, 1, 1, 1, -1}, {-1, -1, -1, 1, -1, 1, 1, -1, 1, 1, 1},
+      {1, -1, -1, -1, 1, -1, 1, 1, -1, 1, 1}, {1, 1, -1, -1, -1, 1, -1, 1, 1, -1, 1},
+      {1, 1, 1, -1, -1, -1, 1, -1, 1, 1, -1}, {-1, 1, 1, 1, -1, -1, -1, 1, -1, 1, 1},
+      {1, -1, 1, 1, 1, -1, -1, -1, 1, -1, 1}, {-1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1}};
   const Design d = plackett_burman(12, factors(7), 1);
   ASSERT_EQ(d.run_count(), 13u);
   for (int i = 0; i < 12; ++i) {
-    for (int j = 0; j < 11; ++j) EXPECT_EQ(d.coded()(i, j), t4[i][j]) << "row " << i + 1 << " col " << j + 1;
+    for (int j = 0; j < 11; ++j)
+      EXPECT_EQ(d.coded()(i, j), t4[i][j]) << "row " << i + 1 << " col " << j + 1;
   }
   EXPECT_TRUE(d.coded().row(12).isZero());
   EXPECT_EQ(d.point_types()[12], PointType::centre);
@@ -78,24 +81,30 @@ TEST(CalibrationFactorial, FullAndFractional) {
   for (Eigen::Index i = 0; i < 8; ++i) {
     EXPECT_EQ(quarter.coded()(i, 4), -quarter.coded()(i, 0) * quarter.coded()(i, 2));
   }
-  EXPECT_THROW(fractional_factorial(factors(4), {"AD"}), std::invalid_argument);  // D is not a base factor
+  EXPECT_THROW(fractional_factorial(factors(4), {"AD"}),
+               std::invalid_argument);  // D is not a base factor
   EXPECT_THROW(fractional_factorial(factors(5), {"AB", "AB"}), std::invalid_argument);  // aliased
 }
 
 TEST(CalibrationCentralComposite, RotatableVarianceDependsOnlyOnRadius) {
   for (std::size_t k : {2u, 3u, 4u}) {
     const Design d = central_composite(factors(k), CompositeType::circumscribed, 4);
-    EXPECT_NEAR(d.coded().cwiseAbs().maxCoeff(), std::pow(std::pow(2.0, static_cast<double>(k)), 0.25), 1e-12);
-    const ModelSpec spec = ModelSpec::make(k, [&] {
-      std::vector<std::size_t> v(k);
-      for (std::size_t j = 0; j < k; ++j) v[j] = j;
-      return v;
-    }(), ModelSpec::Order::quadratic);
+    EXPECT_NEAR(d.coded().cwiseAbs().maxCoeff(),
+                std::pow(std::pow(2.0, static_cast<double>(k)), 0.25), 1e-12);
+    const ModelSpec spec = ModelSpec::make(
+        k,
+        [&] {
+          std::vector<std::size_t> v(k);
+          for (std::size_t j = 0; j < k; ++j) v[j] = j;
+          return v;
+        }(),
+        ModelSpec::Order::quadratic);
     for (double r : {0.5, 1.0, 1.5}) {
       std::vector<double> v;
       for (int dir = 0; dir < 6; ++dir) {
         Eigen::VectorXd u(static_cast<Eigen::Index>(k));
-        for (Eigen::Index j = 0; j < u.size(); ++j) u(j) = std::sin(1.7 * (dir + 1) * (j + 1) + 0.3 * dir);
+        for (Eigen::Index j = 0; j < u.size(); ++j)
+          u(j) = std::sin(1.7 * (dir + 1) * (j + 1) + 0.3 * dir);
         v.push_back(prediction_variance(d, spec, r * u.normalized()));
       }
       for (double x : v) EXPECT_NEAR(x, v.front(), 1e-10 * v.front()) << "k " << k << " r " << r;
@@ -126,8 +135,8 @@ TEST(CalibrationCentralComposite, InscribedLevelsMatchPaperTable6) {
     for (Eigen::Index i = 0; i < a.rows(); ++i) levels.insert(std::round(a(i, j) * 1e9) / 1e9);
     ASSERT_EQ(levels.size(), 5u) << f[static_cast<std::size_t>(j)].name;
     // Sorted descending to follow the table: gamma(cube +1), +alpha(limit)... reorder.
-    std::vector<double> v(levels.begin(), levels.end());  // ascending: -alpha, -1, 0, +1, +alpha
-    const double ours[5] = {v[3], v[4], v[2], v[0], v[1]};   // Table 6 order
+    std::vector<double> v(levels.begin(), levels.end());    // ascending: -alpha, -1, 0, +1, +alpha
+    const double ours[5] = {v[3], v[4], v[2], v[0], v[1]};  // Table 6 order
     for (int l = 0; l < 5; ++l) {
       EXPECT_NEAR(ours[l], table6[j][l], 0.5 * std::pow(10.0, -decimals[j][l]) + 1e-12)
           << f[static_cast<std::size_t>(j)].name << " level " << l;
@@ -179,7 +188,8 @@ TEST(CalibrationRunOrder, SeededRandomisationIsAPermutationAndReproducible) {
 }
 
 TEST(CalibrationEvaluate, CallbackSeesActualValuesInRunOrder) {
-  Design d = central_composite({{"mu", "-", 0.1, 0.3}, {"gamma", "J/m^2", 1, 5}}, CompositeType::inscribed, 2);
+  Design d = central_composite({{"mu", "-", 0.1, 0.3}, {"gamma", "J/m^2", 1, 5}},
+                               CompositeType::inscribed, 2);
   d.randomise(5);
   std::vector<std::size_t> seen;
   evaluate(d, "y", "deg", [&](const RunPoint& p) {
@@ -210,7 +220,8 @@ TEST(CalibrationActualUnits, PolynomialAgreesWithCodedPrediction) {
     double y = 0.0;
     for (const ActualCoefficient& t : actual) {
       double m = t.value;
-      for (std::size_t j = 0; j < 3; ++j) m *= std::pow(fit.to_actual(j, c(static_cast<Eigen::Index>(j))), t.powers[j]);
+      for (std::size_t j = 0; j < 3; ++j)
+        m *= std::pow(fit.to_actual(j, c(static_cast<Eigen::Index>(j))), t.powers[j]);
       y += m;
     }
     EXPECT_NEAR(y, fit.predict_coded(c), 1e-9);
@@ -219,7 +230,8 @@ TEST(CalibrationActualUnits, PolynomialAgreesWithCodedPrediction) {
 
 TEST(CalibrationLinearModel, ExactFitAndRankDeficiency) {
   Design d = full_factorial(factors(2), 3);
-  evaluate(d, "y", "-", [](const RunPoint& p) { return 1.0 + 2.0 * p.coded(0) - 3.0 * p.coded(1); });
+  evaluate(d, "y", "-",
+           [](const RunPoint& p) { return 1.0 + 2.0 * p.coded(0) - 3.0 * p.coded(1); });
   const LinearModelFit fit(d, "y", ModelSpec::make(2, {0, 1}, ModelSpec::Order::interaction));
   EXPECT_NEAR(fit.beta()(1), 2.0, 1e-12);
   EXPECT_NEAR(fit.beta()(2), -3.0, 1e-12);

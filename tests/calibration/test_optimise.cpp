@@ -15,16 +15,19 @@ LinearModelFit run_loop(Design& d, const ResponseFunction& fn, const std::string
   evaluate(d, name, "deg", fn);
   std::vector<std::size_t> all;
   for (std::size_t j = 0; j < d.factor_count(); ++j) all.push_back(j);
-  return LinearModelFit(d, name, ModelSpec::make(d.factor_count(), all, ModelSpec::Order::quadratic));
+  return LinearModelFit(d, name,
+                        ModelSpec::make(d.factor_count(), all, ModelSpec::Order::quadratic));
 }
 
 }  // namespace
 
 TEST(CalibrationIdentityModel, PlaneFamilyAndClosestToCentre) {
   // y = 10 + 6a + 3b on a in [0, 1], b in [0, 2]; in coded units y = 16 + 3a' + 3b'.
-  Design d = central_composite({{"a", "-", 0, 1}, {"b", "m", 0, 2}}, CompositeType::face_centred, 3);
+  Design d =
+      central_composite({{"a", "-", 0, 1}, {"b", "m", 0, 2}}, CompositeType::face_centred, 3);
   d.randomise(3);
-  const LinearModelFit fit = run_loop(d, [](const RunPoint& p) { return 10 + 6 * p.value("a") + 3 * p.value("b"); });
+  const LinearModelFit fit =
+      run_loop(d, [](const RunPoint& p) { return 10 + 6 * p.value("a") + 3 * p.value("b"); });
   EXPECT_NEAR(fit.r_squared(), 1.0, 1e-12);
   const Region region = design_region(fit);
   const TargetFamily fam = target_family(fit, 17.5, region);
@@ -47,10 +50,13 @@ TEST(CalibrationIdentityModel, PlaneFamilyAndClosestToCentre) {
 }
 
 TEST(CalibrationIdentityModel, SecondResponsePicksTheMemberItHits) {
-  Design d = central_composite({{"a", "-", 0, 1}, {"b", "m", 0, 2}}, CompositeType::circumscribed, 3);
-  const LinearModelFit fit = run_loop(d, [](const RunPoint& p) { return 10 + 6 * p.value("a") + 3 * p.value("b"); });
+  Design d =
+      central_composite({{"a", "-", 0, 1}, {"b", "m", 0, 2}}, CompositeType::circumscribed, 3);
+  const LinearModelFit fit =
+      run_loop(d, [](const RunPoint& p) { return 10 + 6 * p.value("a") + 3 * p.value("b"); });
   // A second experiment (think: the slide angle) that reads a directly.
-  const LinearModelFit slide = run_loop(d, [](const RunPoint& p) { return p.value("a"); }, "slide");
+  const LinearModelFit slide = run_loop(
+      d, [](const RunPoint& p) { return p.value("a"); }, "slide");
   const Region region = design_region(fit);
   const TargetFamily fam = target_family(fit, 17.5, region);
   const Selection s = select_on_family(fit, fam, region, second_response_score(slide, 0.8));
@@ -70,14 +76,15 @@ TEST(CalibrationIdentityModel, SphereFamilyInThreeFactors) {
   for (const FamilyPoint& p : fam.points) EXPECT_NEAR(p.coded.norm(), 1.0, 1e-9);
   const Selection s = select_on_family(fit, fam, design_region(fit), centre_distance_score(fit));
   EXPECT_NEAR(s.score, 1.0, 1e-9);
-  EXPECT_THROW(select_on_family(fit, target_family(fit, 99.0, design_region(fit)), design_region(fit),
-                                centre_distance_score(fit)),
+  EXPECT_THROW(select_on_family(fit, target_family(fit, 99.0, design_region(fit)),
+                                design_region(fit), centre_distance_score(fit)),
                std::invalid_argument);
 }
 
 TEST(CalibrationPaperSurface, FamilyForTheMeasuredAngles) {
   // Equation 12 as the surface (coded units), design region = the paper's inscribed ranges.
-  Design d = central_composite({{"static_friction", "-", 0.05, 0.2}, {"surface_energy", "J/m^2", 1, 5},
+  Design d = central_composite({{"static_friction", "-", 0.05, 0.2},
+                                {"surface_energy", "J/m^2", 1, 5},
                                 {"plasticity_ratio", "-", 0.4, 0.7}},
                                CompositeType::inscribed, 6);
   const LinearModelFit fit = run_loop(d, [](const RunPoint& p) {

@@ -19,10 +19,11 @@
 // Table 7 (CCD): 8 cube + 6 axial + 6 centre runs. The axial level is printed 1.682, but the
 // paper's software used the exact rotatable alpha = 8^(1/4) = 1.681793: with 1.682 the model SS
 // comes out 210.6455 (printed 210.64), the residual 30.3992 (printed 30.41) and the lack of fit
-// 16.7635 (printed 16.77); with the exact alpha every entry of Table 8 agrees. Table 6 reveals the design is *inscribed*: the user's limits (0.05/0.2, 1/5, 0.4/0.7)
-// are the axial points (coded +-1.682) and the cube sits at +-1/1.682 of the half range
-// (0.0804/0.1696, ...). Table 6's row labels "1"/"-1" and "gamma" refer to the range-normalised
-// scale (limits at +-1, cube at +-gamma = +-1/1.682); its centre 0.13 is 0.125 rounded.
+// 16.7635 (printed 16.77); with the exact alpha every entry of Table 8 agrees. Table 6 reveals the
+// design is *inscribed*: the user's limits (0.05/0.2, 1/5, 0.4/0.7) are the axial points (coded
+// +-1.682) and the cube sits at +-1/1.682 of the half range (0.0804/0.1696, ...). Table 6's row
+// labels "1"/"-1" and "gamma" refer to the range-normalised scale (limits at +-1, cube at +-gamma =
+// +-1/1.682); its centre 0.13 is 0.125 rounded.
 //
 // Table 8 (CCD ANOVA): Type III SS of the full quadratic model in coded units; "Misfit term"
 // is lack of fit, "Error term" pure error from the six centre points (5 df), "Total deviation"
@@ -45,27 +46,27 @@ void expect_printed(double value, double printed, int decimals, const std::strin
 }
 
 Design paper_pb() {
-  const double t4[13][12] = {
-      {1, 1, -1, 1, 1, 1, -1, -1, -1, 1, -1, 35.078},
-      {-1, 1, 1, -1, 1, 1, 1, -1, -1, -1, 1, 27.013},
-      {1, -1, 1, 1, -1, 1, 1, 1, -1, -1, -1, 25.500},
-      {-1, 1, -1, 1, 1, -1, 1, 1, 1, -1, -1, 36.182},
-      {-1, -1, 1, -1, 1, 1, -1, 1, 1, 1, -1, 24.046},
-      {-1, -1, -1, 1, -1, 1, 1, -1, 1, 1, 1, 26.196},
-      {1, -1, -1, -1, 1, -1, 1, 1, -1, 1, 1, 24.238},
-      {1, 1, -1, -1, -1, 1, -1, 1, 1, -1, 1, 29.434},
-      {1, 1, 1, -1, -1, -1, 1, -1, 1, 1, -1, 28.520},
-      {-1, 1, 1, 1, -1, -1, -1, 1, -1, 1, 1, 31.467},
-      {1, -1, 1, 1, 1, -1, -1, -1, 1, -1, 1, 29.366},
-      {-1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, 23.727},
-      {0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 28.937}};
+  const double t4[13][12] = {{1, 1, -1, 1, 1, 1, -1, -1, -1, 1, -1, 35.078},
+                             {-1, 1, 1, -1, 1, 1, 1, -1, -1, -1, 1, 27.013},
+                             {1, -1, 1, 1, -1, 1, 1, 1, -1, -1, -1, 25.500},
+                             {-1, 1, -1, 1, 1, -1, 1, 1, 1, -1, -1, 36.182},
+                             {-1, -1, 1, -1, 1, 1, -1, 1, 1, 1, -1, 24.046},
+                             {-1, -1, -1, 1, -1, 1, 1, -1, 1, 1, 1, 26.196},
+                             {1, -1, -1, -1, 1, -1, 1, 1, -1, 1, 1, 24.238},
+                             {1, 1, -1, -1, -1, 1, -1, 1, 1, -1, 1, 29.434},
+                             {1, 1, 1, -1, -1, -1, 1, -1, 1, 1, -1, 28.520},
+                             {-1, 1, 1, 1, -1, -1, -1, 1, -1, 1, 1, 31.467},
+                             {1, -1, 1, 1, 1, -1, -1, -1, 1, -1, 1, 29.366},
+                             {-1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, 23.727},
+                             {0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 28.937}};
   // Table 3 ranges for X1..X7; X8..X11 are the virtual parameters.
   const double lo[7] = {0.2, 0.05, 0.01, 1, 0.4, 1, 0.5};
   const double hi[7] = {0.7, 0.2, 0.1, 5, 0.7, 4, 0.9};
   std::vector<Factor> f;
   for (int j = 0; j < 11; ++j) {
     const bool dummy = j >= 7;
-    f.push_back(Factor{"X" + std::to_string(j + 1), "-", dummy ? -1.0 : lo[j], dummy ? 1.0 : hi[j], dummy});
+    f.push_back(
+        Factor{"X" + std::to_string(j + 1), "-", dummy ? -1.0 : lo[j], dummy ? 1.0 : hi[j], dummy});
   }
   Eigen::MatrixXd coded(13, 11);
   Eigen::VectorXd y(13);
@@ -92,7 +93,8 @@ Design paper_ccd(double alpha) {
   Eigen::VectorXd y(20);
   std::vector<PointType> types;
   for (int i = 0; i < 20; ++i) {
-    for (int j = 0; j < 3; ++j) coded(i, j) = t7[i][j] == 9 ? alpha : t7[i][j] == -9 ? -alpha : t7[i][j];
+    for (int j = 0; j < 3; ++j)
+      coded(i, j) = t7[i][j] == 9 ? alpha : t7[i][j] == -9 ? -alpha : t7[i][j];
     y(i) = t7[i][3];
     types.push_back(i < 8 ? PointType::factorial : i < 14 ? PointType::axial : PointType::centre);
   }
@@ -127,15 +129,24 @@ TEST(CalibrationPaperTable5, PlackettBurmanAnova) {
   const ModelSpec spec = ModelSpec::make(11, d.real_factors(), ModelSpec::Order::linear);
   const LinearModelFit fit(d, "angle", spec);
   auto column = [&](const std::string& src, double AnovaRow::*field) {
-    return [=](const Design& dd) { return (LinearModelFit(dd, "angle", spec).anova_row(src)->*field); };
+    return [=](const Design& dd) {
+      return (LinearModelFit(dd, "angle", spec).anova_row(src)->*field);
+    };
   };
   auto expect_rounded = [&](const std::string& src, double AnovaRow::*field, double printed,
                             int decimals, const char* what) {
     const double value = fit.anova_row(src)->*field;
-    const double tol = 0.5 * std::pow(10.0, -decimals) + rounding_bound(d, column(src, field), 0.0005);
+    const double tol =
+        0.5 * std::pow(10.0, -decimals) + rounding_bound(d, column(src, field), 0.0005);
     EXPECT_NEAR(value, printed, tol) << src << " " << what;
   };
-  struct Row { const char* src; double ss; double ms; double f; double p; };
+  struct Row {
+    const char* src;
+    double ss;
+    double ms;
+    double f;
+    double p;
+  };
   // Table 5, printed to 2 decimals (SS, MS, F) and 4 decimals (p).
   const Row rows[] = {{"Model", 183.43, 26.20, 19.49, 0.0024}, {"X1", 1.02, 1.02, 0.76, 0.4228},
                       {"X2", 99.88, 99.88, 74.30, 0.0003},     {"X3", 6.67, 6.67, 4.96, 0.0765},
@@ -180,20 +191,30 @@ TEST(CalibrationPaperEquation12, CodedCoefficients) {
 TEST(CalibrationPaperTable8, CompositeAnova) {
   const Design d = paper_ccd(rotatable_alpha(3));
   const LinearModelFit fit(d, "angle", ModelSpec::make(3, {0, 1, 2}, ModelSpec::Order::quadratic));
-  struct Row { const char* src; double ss; int ss_dec; double df; double ms; int ms_dec; double f; int f_dec; double p; int p_dec; };
+  struct Row {
+    const char* src;
+    double ss;
+    int ss_dec;
+    double df;
+    double ms;
+    int ms_dec;
+    double f;
+    int f_dec;
+    double p;
+    int p_dec;
+  };
   // Table 8 prints with varying precision (23.4, 7.7, 0.498, 0.071): each row carries its own.
-  const Row rows[] = {
-      {"Model", 210.64, 2, 9, 23.4, 1, 7.7, 1, 0.0019, 4},
-      {"X2", 61.48, 2, 1, 61.48, 2, 20.22, 2, 0.0011, 4},
-      {"X4", 104.32, 2, 1, 104.32, 2, 34.3, 1, 0.0002, 4},
-      {"X5", 7.34, 2, 1, 7.34, 2, 2.41, 2, 0.1514, 4},
-      {"X2*X4", 3.29, 2, 1, 3.29, 2, 1.08, 2, 0.3227, 4},
-      {"X2*X5", 1.5, 1, 1, 1.5, 1, 0.49, 2, 0.498, 3},
-      {"X4*X5", 3.65, 2, 1, 3.65, 2, 1.2, 1, 0.2989, 4},
-      {"X2^2", 17.92, 2, 1, 17.92, 2, 5.89, 2, 0.0356, 4},
-      {"X4^2", 12.41, 2, 1, 12.41, 2, 4.08, 2, 0.071, 3},
-      {"X5^2", 3.53, 2, 1, 3.53, 2, 1.16, 2, 0.3066, 4},
-      {"Lack of fit", 16.77, 2, 5, 3.35, 2, 1.23, 2, 0.4129, 4}};
+  const Row rows[] = {{"Model", 210.64, 2, 9, 23.4, 1, 7.7, 1, 0.0019, 4},
+                      {"X2", 61.48, 2, 1, 61.48, 2, 20.22, 2, 0.0011, 4},
+                      {"X4", 104.32, 2, 1, 104.32, 2, 34.3, 1, 0.0002, 4},
+                      {"X5", 7.34, 2, 1, 7.34, 2, 2.41, 2, 0.1514, 4},
+                      {"X2*X4", 3.29, 2, 1, 3.29, 2, 1.08, 2, 0.3227, 4},
+                      {"X2*X5", 1.5, 1, 1, 1.5, 1, 0.49, 2, 0.498, 3},
+                      {"X4*X5", 3.65, 2, 1, 3.65, 2, 1.2, 1, 0.2989, 4},
+                      {"X2^2", 17.92, 2, 1, 17.92, 2, 5.89, 2, 0.0356, 4},
+                      {"X4^2", 12.41, 2, 1, 12.41, 2, 4.08, 2, 0.071, 3},
+                      {"X5^2", 3.53, 2, 1, 3.53, 2, 1.16, 2, 0.3066, 4},
+                      {"Lack of fit", 16.77, 2, 5, 3.35, 2, 1.23, 2, 0.4129, 4}};
   for (const Row& r : rows) {
     const AnovaRow* a = fit.anova_row(r.src);
     ASSERT_NE(a, nullptr) << r.src;

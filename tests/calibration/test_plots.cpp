@@ -14,7 +14,9 @@ using namespace seedsim::calibration;
 // that it never frees; LeakSanitizer reports them at exit in the sanitizer CI job. They are
 // not ours and not growing, so they are suppressed here, for this test binary only.
 extern "C" const char* __lsan_default_suppressions();
-extern "C" const char* __lsan_default_suppressions() { return "leak:libfontconfig.so\n"; }
+extern "C" const char* __lsan_default_suppressions() {
+  return "leak:libfontconfig.so\n";
+}
 
 namespace {
 bool is_png(const std::filesystem::path& p) {
@@ -26,7 +28,8 @@ bool is_png(const std::filesystem::path& p) {
 }  // namespace
 
 TEST(CalibrationPlots, ParetoAndContour) {
-  Design d = central_composite({{"mu", "-", 0.05, 0.2}, {"gamma", "J/m^2", 1, 5}}, CompositeType::inscribed, 4);
+  Design d = central_composite({{"mu", "-", 0.05, 0.2}, {"gamma", "J/m^2", 1, 5}},
+                               CompositeType::inscribed, 4);
   evaluate(d, "angle", "deg", [](const RunPoint& p) {
     return 30 + 20 * p.value("mu") + p.value("gamma") - 0.1 * p.value("gamma") * p.value("gamma") +
            0.01 * std::sin(13.0 * static_cast<double>(p.std_order));

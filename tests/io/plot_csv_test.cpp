@@ -13,7 +13,9 @@
 
 // fontconfig (used by cairo's toy font API) keeps its font caches for the life of the process
 // and never frees them; LeakSanitizer would report them at exit. They are not our leaks.
-extern "C" const char* __lsan_default_suppressions() { return "leak:libfontconfig.so\n"; }
+extern "C" const char* __lsan_default_suppressions() {
+  return "leak:libfontconfig.so\n";
+}
 
 namespace seedsim::io {
 namespace {
@@ -48,7 +50,8 @@ std::size_t check_png(const std::filesystem::path& p, std::uint32_t w, std::uint
   std::size_t idat = 0;
   for (std::size_t at = 8; at + 8 <= b.size();) {
     const std::uint32_t len = be32(b, at);
-    if (std::string(b.begin() + static_cast<long>(at) + 4, b.begin() + static_cast<long>(at) + 8) == "IDAT")
+    if (std::string(b.begin() + static_cast<long>(at) + 4, b.begin() + static_cast<long>(at) + 8) ==
+        "IDAT")
       idat += len;
     at += 12 + len;
   }

@@ -140,7 +140,7 @@ TEST(TrajectoryWriter, CompressionRoundTripsAndNoContactsMode) {
   {
     TrajectoryWriter w(path, make_bodies(), o);
     for (std::int64_t f = 0; f < 4; ++f) w.append_frame(make_frame(f).view());  // contacts ignored
-  }  // destructor closes
+  }                                                                             // destructor closes
   const TrajectoryReader r(path);
   ASSERT_EQ(r.frame_count(), 4);
   EXPECT_FALSE(r.has_contacts());
@@ -164,7 +164,8 @@ TEST(TrajectoryWriter, AppendContinuesAfterLastFrame) {
   ASSERT_EQ(r.frame_count(), 8);
   for (std::int64_t f = 0; f < 8; ++f) expect_frame_equal(r.frame(f), f, true);
   const auto steps = r.steps();
-  for (std::size_t f = 0; f < steps.size(); ++f) EXPECT_EQ(steps[f], 100 * static_cast<std::int64_t>(f));
+  for (std::size_t f = 0; f < steps.size(); ++f)
+    EXPECT_EQ(steps[f], 100 * static_cast<std::int64_t>(f));
 }
 
 TEST(TrajectoryWriter, AppendToMissingFileCreatesIt) {
@@ -310,8 +311,7 @@ TEST(TrajectoryWriter, SurvivesSigkillAndResumes) {
   const int delays_us[] = {0, 37, 150, 400, 1100, 2500};
   for (std::size_t round = 0; round < std::size(delays_us); ++round) {
     SCOPED_TRACE("round " + std::to_string(round));
-    const std::int64_t reported =
-        run_and_kill(path, round > 0, flushed + 5, delays_us[round]);
+    const std::int64_t reported = run_and_kill(path, round > 0, flushed + 5, delays_us[round]);
     ASSERT_GE(reported, flushed + 5);
     const TrajectoryReader r(path);
     ASSERT_GE(r.frame_count(), reported) << "frames reported flushed before the kill are lost";
@@ -524,8 +524,8 @@ TEST(TrajectoryWriter, UnwritablePathNamesTheFile) {
   }
   TempDir dir("unwritable");
   std::filesystem::create_directory(dir / "ro");
-  std::filesystem::permissions(dir / "ro", std::filesystem::perms::owner_read |
-                                               std::filesystem::perms::owner_exec);
+  std::filesystem::permissions(
+      dir / "ro", std::filesystem::perms::owner_read | std::filesystem::perms::owner_exec);
   const auto path = dir / "ro" / "run.h5";
   if (::geteuid() != 0) {  // root writes anywhere
     try {

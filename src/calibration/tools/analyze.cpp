@@ -15,27 +15,33 @@
 using namespace seedsim::calibration;
 
 int main(int argc, char** argv) {
-  CLI::App app{"analyze - least-squares model, Type III ANOVA, Pareto and contour PNGs, and the\n"
-               "family of parameter sets that reach a target response, for a design CSV file."};
+  CLI::App app{
+      "analyze - least-squares model, Type III ANOVA, Pareto and contour PNGs, and the\n"
+      "family of parameter sets that reach a target response, for a design CSV file."};
   std::string design_file, response, model = "auto", factors_arg, json_out, text_out, pareto_out,
-      contour_prefix, family_csv, criterion = "centre", second_response;
+                                     contour_prefix, family_csv, criterion = "centre",
+                                     second_response;
   double confidence = 0.95;
   std::optional<double> target, second_target;
   app.add_option("design", design_file, "design CSV with a response column")->required();
   app.add_option("-r,--response", response, "response column (default: the only one)");
-  app.add_option("-m,--model", model, "linear | interaction | quadratic | auto (linear for "
-                                      "screening and factorial designs, quadratic otherwise)")
+  app.add_option("-m,--model", model,
+                 "linear | interaction | quadratic | auto (linear for "
+                 "screening and factorial designs, quadratic otherwise)")
       ->capture_default_str();
-  app.add_option("--factors", factors_arg, "comma-separated model factors (default: all non-dummy)");
-  app.add_option("--confidence", confidence, "confidence level of the intervals")->capture_default_str();
+  app.add_option("--factors", factors_arg,
+                 "comma-separated model factors (default: all non-dummy)");
+  app.add_option("--confidence", confidence, "confidence level of the intervals")
+      ->capture_default_str();
   app.add_option("--text", text_out, "write the text report here too");
   app.add_option("--json", json_out, "write the JSON report");
   app.add_option("--pareto", pareto_out, "Pareto chart of standardised effects (PNG)");
   app.add_option("--contour-prefix", contour_prefix,
                  "contour PNGs <prefix>_<x>_<y>.png for every pair of model factors");
   app.add_option("-t,--target", target, "target response: report the parameter sets that hit it");
-  app.add_option("--criterion", criterion, "choose one set by: centre (closest to the design "
-                                           "centre) | second (second response nearest its target)")
+  app.add_option("--criterion", criterion,
+                 "choose one set by: centre (closest to the design "
+                 "centre) | second (second response nearest its target)")
       ->capture_default_str();
   app.add_option("--second-response", second_response, "second response column (criterion second)");
   app.add_option("--second-target", second_target, "its target value");
@@ -63,7 +69,8 @@ int main(int argc, char** argv) {
     }
     ModelSpec::Order order = ModelSpec::Order::quadratic;
     if (model == "auto") {
-      if (d.kind() == "plackett_burman" || d.kind() == "full_factorial" || d.kind() == "fractional_factorial") {
+      if (d.kind() == "plackett_burman" || d.kind() == "full_factorial" ||
+          d.kind() == "fractional_factorial") {
         order = ModelSpec::Order::linear;
       }
     } else {
@@ -84,9 +91,11 @@ int main(int argc, char** argv) {
       std::string crit_text = "distance to the design centre";
       if (criterion == "second") {
         if (second_response.empty() || !second_target) {
-          throw std::invalid_argument("--criterion second needs --second-response and --second-target");
+          throw std::invalid_argument(
+              "--criterion second needs --second-response and --second-target");
         }
-        second.emplace(d, second_response, ModelSpec::make(d.factor_count(), mf, order), confidence);
+        second.emplace(d, second_response, ModelSpec::make(d.factor_count(), mf, order),
+                       confidence);
         score = second_response_score(*second, *second_target);
         crit_text = second_response + " nearest " + std::to_string(*second_target);
       } else if (criterion != "centre") {
@@ -104,7 +113,8 @@ int main(int argc, char** argv) {
         f << "," << response << "\n";
         f.precision(10);
         for (const FamilyPoint& p : fam.points) {
-          for (std::size_t i = 0; i < mf.size(); ++i) f << (i ? "," : "") << p.actual(static_cast<Eigen::Index>(mf[i]));
+          for (std::size_t i = 0; i < mf.size(); ++i)
+            f << (i ? "," : "") << p.actual(static_cast<Eigen::Index>(mf[i]));
           f << "," << p.predicted << "\n";
         }
       }
@@ -133,8 +143,10 @@ int main(int argc, char** argv) {
             o.hold = sel->point.coded;
             o.selected = sel->point.coded;
           }
-          plot_contour(fit, contour_prefix + "_" + d.factors()[mf[a]].name + "_" +
-                                d.factors()[mf[b]].name + ".png", o);
+          plot_contour(fit,
+                       contour_prefix + "_" + d.factors()[mf[a]].name + "_" +
+                           d.factors()[mf[b]].name + ".png",
+                       o);
         }
       }
     }

@@ -9,8 +9,9 @@
 using namespace seedsim::calibration;
 
 int main(int argc, char** argv) {
-  CLI::App app{"doe - generate a design of experiments as a CSV file a person can edit.\n"
-               "Factors are given as name:unit:low:high, e.g. --factor static_friction:-:0.05:0.2"};
+  CLI::App app{
+      "doe - generate a design of experiments as a CSV file a person can edit.\n"
+      "Factors are given as name:unit:low:high, e.g. --factor static_friction:-:0.05:0.2"};
   app.require_subcommand(1);
   std::vector<std::string> factor_specs;
   std::size_t centre = 0;
@@ -18,7 +19,8 @@ int main(int argc, char** argv) {
   bool standard_order = false;
   std::string out;
   auto common = [&](CLI::App* sub) {
-    sub->add_option("-f,--factor", factor_specs, "factor as name:unit:low:high (repeat)")->required();
+    sub->add_option("-f,--factor", factor_specs, "factor as name:unit:low:high (repeat)")
+        ->required();
     sub->add_option("-c,--centre", centre, "number of centre points")->capture_default_str();
     sub->add_option("-s,--seed", seed, "seed of the randomised run order (std::mt19937_64)")
         ->capture_default_str();
@@ -26,13 +28,15 @@ int main(int argc, char** argv) {
     sub->add_option("-o,--out", out, "output CSV (default: standard output)");
   };
   std::size_t runs = 12;
-  auto* pb = app.add_subcommand("pb", "Plackett-Burman screening design (12, 20 or 24 runs); "
-                                      "unused columns become dummy factors");
+  auto* pb = app.add_subcommand("pb",
+                                "Plackett-Burman screening design (12, 20 or 24 runs); "
+                                "unused columns become dummy factors");
   pb->add_option("-n,--runs", runs, "12, 20 or 24")->capture_default_str();
   common(pb);
   std::vector<std::string> generators;
-  auto* fact = app.add_subcommand("factorial", "two-level full factorial, or a 2^(k-p) fraction "
-                                               "with --generator");
+  auto* fact = app.add_subcommand("factorial",
+                                  "two-level full factorial, or a 2^(k-p) fraction "
+                                  "with --generator");
   fact->add_option("-g,--generator", generators,
                    "extra factor as a product of base-factor letters, e.g. ABC or -AB (repeat)");
   common(fact);
@@ -41,7 +45,8 @@ int main(int argc, char** argv) {
   auto* ccd = app.add_subcommand("ccd", "central composite design");
   ccd->add_option("-t,--type", ccd_type, "circumscribed | inscribed | face_centred")
       ->capture_default_str();
-  ccd->add_option("-a,--alpha", alpha, "axial distance (default: rotatable (2^k)^(1/4); 1 for face_centred)");
+  ccd->add_option("-a,--alpha", alpha,
+                  "axial distance (default: rotatable (2^k)^(1/4); 1 for face_centred)");
   common(ccd);
   auto* bbd = app.add_subcommand("bbd", "Box-Behnken design (3 to 5 factors)");
   common(bbd);
@@ -58,8 +63,10 @@ int main(int argc, char** argv) {
                              : fractional_factorial(factors, generators, centre);
     } else if (app.got_subcommand(ccd)) {
       const auto t = composite_type_from_string(ccd_type);
-      if (!t) throw std::invalid_argument("--type must be circumscribed, inscribed or face_centred");
-      d = central_composite(factors, *t, centre, alpha > 0.0 ? std::optional<double>(alpha) : std::nullopt);
+      if (!t)
+        throw std::invalid_argument("--type must be circumscribed, inscribed or face_centred");
+      d = central_composite(factors, *t, centre,
+                            alpha > 0.0 ? std::optional<double>(alpha) : std::nullopt);
     } else {
       d = box_behnken(factors, centre);
     }

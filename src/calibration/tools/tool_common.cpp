@@ -23,7 +23,8 @@ double parse_number(const std::string& s, const std::string& spec, const char* w
   double v = 0.0;
   const auto [p, ec] = std::from_chars(s.data(), s.data() + s.size(), v);
   if (s.empty() || ec != std::errc() || p != s.data() + s.size() || !std::isfinite(v)) {
-    throw std::invalid_argument("--factor '" + spec + "': " + what + " '" + s + "' is not a number");
+    throw std::invalid_argument("--factor '" + spec + "': " + what + " '" + s +
+                                "' is not a number");
   }
   return v;
 }
@@ -37,13 +38,17 @@ Factor parse_factor_spec(const std::string& spec) {
   Factor f;
   f.name = p[0];
   f.unit = p[1];
-  if (f.name.empty() || f.name.find_first_not_of("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789_.") != std::string::npos) {
-    throw std::invalid_argument("--factor '" + spec + "': the name may use letters, digits, '_' and '.'");
+  if (f.name.empty() || f.name.find_first_not_of(
+                            "abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789_.") !=
+                            std::string::npos) {
+    throw std::invalid_argument("--factor '" + spec +
+                                "': the name may use letters, digits, '_' and '.'");
   }
   if (!is_known_unit(f.unit)) {
     std::string list;
     for (const auto& u : known_units()) list += (list.empty() ? "" : " ") + u;
-    throw std::invalid_argument("--factor '" + spec + "': unknown unit '" + f.unit + "' (known: " + list + ")");
+    throw std::invalid_argument("--factor '" + spec + "': unknown unit '" + f.unit +
+                                "' (known: " + list + ")");
   }
   f.low = parse_number(p[2], spec, "low");
   f.high = parse_number(p[3], spec, "high");
