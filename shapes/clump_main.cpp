@@ -32,7 +32,7 @@ void print_fidelity(const Clump& c) {
               f.max_bbox_error() * 1e3);
   std::printf("  moments mesh    %.6g %.6g %.6g kg m^2\n", f.mesh_principal_moments.x(),
               f.mesh_principal_moments.y(), f.mesh_principal_moments.z());
-  std::printf("  moments union   %.6g %.6g %.6g kg m^2 (worst %+.2f %%)\n",
+  std::printf("  moments union   %.6g %.6g %.6g kg m^2 (worst |error| %.2f %%)\n",
               f.union_principal_moments.x(), f.union_principal_moments.y(),
               f.union_principal_moments.z(), 100 * f.max_moment_error());
 }
@@ -113,7 +113,7 @@ int main(int argc, char** argv) {
     req.fidelity = fid;
     if (!study.empty()) {
       std::printf("| N | method | union vol. err. %% | mean dev. mm | max dev. mm | bbox err. mm "
-                  "| max protrusion mm | worst moment err. %% |\n|---|---|---|---|---|---|---|---|\n");
+                  "| max protrusion mm | worst abs. moment err. %% |\n|---|---|---|---|---|---|---|---|\n");
       for (int n : parse_list(study)) {
         for (auto m : {ClumpMethod::favier, ClumpMethod::edt_greedy,
                        ClumpMethod::ferellec_mcdowell, ClumpMethod::optimized}) {
@@ -121,7 +121,7 @@ int main(int argc, char** argv) {
           req.fit.method = m;
           const Clump c = make_clump(read.mesh, req);
           const Fidelity& f = c.fidelity;
-          std::printf("| %d | %s | %+.2f | %.3f | %.3f | %.3f | %.3f | %+.2f |\n", n,
+          std::printf("| %d | %s | %+.2f | %.3f | %.3f | %.3f | %.3f | %.2f |\n", n,
                       to_string(m).c_str(), 100 * f.volume_error, f.mean_surface_deviation * 1e3,
                       f.max_surface_deviation * 1e3, f.max_bbox_error() * 1e3,
                       f.max_protrusion * 1e3, 100 * f.max_moment_error());
