@@ -4,6 +4,7 @@ add_library(seedsim_engine STATIC
   motion.cpp
   walls.cpp
   world.cpp
+  checkpoint.cpp
   settle_case.cpp
   ${PROJECT_SOURCE_DIR}/callbacks/bullet_glue.cpp)
 target_include_directories(seedsim_engine PUBLIC ${PROJECT_SOURCE_DIR}/src ${PROJECT_SOURCE_DIR}/callbacks)

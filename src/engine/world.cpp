@@ -404,13 +404,15 @@ void World::compute_forces() {
   tally_.stored_normal = stored_n;
   tally_.stored_tangential = stored_t;
   tally_.stored_rolling = stored_r;
-  // Contacts not seen this step have ended: close their books and forget them.
-  for (auto it = table_.begin(); it != table_.end();) {
-    if (it->second.stamp == stamp) {
-      ++it;
-      continue;
-    }
-    const ContactKey& k = it->first;
+  // Contacts not seen this step have ended: close their books and forget them, in key order
+  // so the energy sums do not depend on the hash table's layout (a resumed run rebuilds it).
+  ended_.clear();
+  for (const auto& [key, entry] : table_) {
+    if (entry.stamp != stamp) ended_.push_back(key);
+  }
+  std::sort(ended_.begin(), ended_.end());
+  for (const ContactKey& k : ended_) {
+    const auto it = table_.find(k);
     const int tb = k.is_wall() ? walls_[k.wall()].type : type_[k.body_b];
     // The step that ended it moved the bodies by their current (half-step) velocities.
     const law::ContactHistory& h = it->second.history;
@@ -425,7 +427,7 @@ void World::compute_forces() {
     tally_.sliding += e.sliding;
     tally_.rolling += e.rolling;
     tally_.numerical += e.numerical;
-    it = table_.erase(it);
+    table_.erase(it);
   }
 }
 

@@ -15,6 +15,7 @@
 // Determinism: contacts are sorted by key before forces are accumulated, so the result does
 // not depend on the order in which Bullet reports pairs.
 #include <cstdint>
+#include <filesystem>
 #include <memory>
 #include <string>
 #include <unordered_map>
@@ -196,6 +197,19 @@ class World {
   const law::Material& material(int type) const { return materials_[type]; }
   double kinetic_energy() const;
 
+  // ---- checkpoints --------------------------------------------------------------------------
+  /// Writes everything a continuation needs (time, step, every body's state and last forces,
+  /// the contact history table, the energy tally) atomically (temporary file + rename). Walls
+  /// and prescribed bodies move as closed-form functions of time, so they need no state.
+  void save_checkpoint(const std::filesystem::path& path) const;
+  /// Restores a checkpoint into a world set up identically (same types, interactions, bodies,
+  /// walls, time step); a different set-up is refused (InputError naming the file). The
+  /// continued run is bit-identical to the uninterrupted one.
+  void load_checkpoint(const std::filesystem::path& path);
+  /// FNV-1a hash of the set-up (types, interactions, bodies, walls, dt) and of the state.
+  std::uint64_t setup_hash() const;
+  std::uint64_t state_hash() const;
+
   /// Called by the glue for each child-sphere contact it finds in one step.
   void report_contact(const RawContact& c) { raw_.push_back(c); }
 
@@ -249,6 +263,7 @@ class World {
   };
   std::unordered_map<ContactKey, TableEntry, ContactKeyHash> table_;
   std::vector<RawContact> raw_;
+  std::vector<ContactKey> ended_;
   std::vector<ContactRecord> records_;
   std::size_t contact_count_ = 0;
   EnergyTally tally_;
