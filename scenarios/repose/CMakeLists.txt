@@ -1,0 +1,6 @@
+# seedsim_repose: angle of repose from a side image (also a photograph) and from particle
+# positions, and the side-view renderer. No engine dependency: the unit tests need none.
+add_library(seedsim_repose STATIC repose_measure.cpp)
+target_include_directories(seedsim_repose PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(seedsim_repose PUBLIC seedsim_common Eigen3::Eigen
+  PRIVATE PkgConfig::CAIRO seedsim_options)

@@ -1,0 +1,5 @@
+# Slide, repose and compare scenario tests (owned by those scenarios).
+if(TARGET seedsim_repose)
+  seedsim_add_test(test_repose_measure LABEL unit SOURCES test_repose_measure.cpp
+    LIBS seedsim_repose)
+endif()
