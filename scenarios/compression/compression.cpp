@@ -1,0 +1,303 @@
+#include "compression.h"
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <limits>
+
+#include "clump_body.h"
+#include "common/error.h"
+#include "io/plot.h"
+#include "recording.h"
+#include "run.h"
+
+namespace seedsim::scenario {
+
+CompressionSpec CompressionSpec::read(Config& c) {
+  CompressionSpec s;
+  s.probe_speed = c.positive("compression.probe_speed_mm_s") * 1e-3;
+  s.max_depth = c.positive("compression.max_depth_mm") * 1e-3;
+  s.start_gap = c.positive("compression.start_gap_mm") * 1e-3;
+  s.hold = c.non_negative("compression.hold_s");
+  s.withdraw_extra = c.non_negative("compression.withdraw_extra_mm") * 1e-3;
+  s.inertia_limit = c.positive("compression.inertia_limit");
+  s.sample_rate = c.positive("compression.sample_rate_hz");
+  s.trial = static_cast<int>(c.integer("compression.trial", 1, 1000000));
+  return s;
+}
+
+namespace {
+
+/// Smallest downward travel of the seed (spheres at `seed_pos`, `q`) that touches a bed sphere.
+double touch_travel(const shapes::Clump& seed, const Vec3& seed_pos, const Quat& q,
+                    const Bed& bed) {
+  double best = std::numeric_limits<double>::infinity();
+  for (const BedParticle& p : bed.particles) {
+    const shapes::Clump& c = bed.clumps[static_cast<std::size_t>(p.shape)];
+    for (const shapes::ClumpSphere& s : c.spheres) {
+      const Vec3 b = p.position + p.orientation * s.center;
+      for (const shapes::ClumpSphere& k : seed.spheres) {
+        const Vec3 a = seed_pos + q * k.center;
+        const double rr = s.radius + k.radius;
+        const double h2 = (a - b).head<2>().squaredNorm();
+        if (h2 >= rr * rr) continue;
+        best = std::min(best, a.z() - b.z() - std::sqrt(rr * rr - h2));
+      }
+    }
+  }
+  return best;
+}
+
+double bed_kinetic(const World& w, const std::vector<int>& ids) {
+  double e = 0;
+  for (int b : ids) {
+    const Vec3 wb = w.orientation(b).conjugate() * w.angular_velocity(b);
+    e += 0.5 * w.mass(b) * w.velocity(b).squaredNorm() +
+         0.5 * wb.dot(w.principal_moments(b).cwiseProduct(wb));
+  }
+  return e;
+}
+
+double elastic(const EnergyTally& e) {
+  return e.stored_normal + e.stored_tangential + e.stored_rolling;
+}
+
+/// Running measurements; POD so a checkpoint stores it as bytes.
+struct Accum {
+  int touched = 0;
+  double t_touch = 0, travel_touch = 0;
+  double prev_travel = 0, prev_force = 0;
+  double peak = 0, peak_travel = 0, pull_off = 0, work = 0, max_travel = 0;
+  double elastic_touch = 0, inertia_ratio = 0, next_sample = 0;
+};
+
+/// Mean pull-off of the paper's Table 1 for this moisture (N, negative), NaN for others.
+double paper_pull_off(double moisture) {
+  if (moisture == 15) return -0.099993;
+  if (moisture == 20) return -0.158897;
+  if (moisture == 25) return -0.56029;
+  return std::numeric_limits<double>::quiet_NaN();
+}
+
+}  // namespace
+
+CompressionResult run_compression(const CommonOptions& opt) {
+  const auto wall0 = std::chrono::steady_clock::now();
+  Setup s = Setup::load(opt);
+  const CompressionSpec cs = CompressionSpec::read(s.config);
+  s.config.finish();
+  const std::filesystem::path out = opt.out_dir();
+  std::filesystem::create_directories(out);
+
+  const Bed bed = prepare_bed(s.bed_spec, s.params_for_bed, opt.cache(), !opt.quiet);
+  const Quat q = flat_side_down(s.seed);
+  Vec3 pos(0, 0, bed.surface_z + 0.005 - lowest_offset(s.seed, q));
+  const double d = touch_travel(s.seed, pos, q, bed);
+  if (!std::isfinite(d)) throw ParameterError("compression: the seed is not above the bed");
+  pos.z() -= d - cs.start_gap;
+  const double z_start = pos.z();
+  const double v = cs.probe_speed;
+  const double t1 = cs.hold + (cs.start_gap + cs.max_depth) / v;
+  const double t2 = t1 + (cs.start_gap + cs.max_depth + cs.withdraw_extra) / v;
+
+  World w(s.world_config());
+  const TypeIds t = s.params.add_to(w);
+  add_container(w, s.bed_spec, t.wall);
+  const std::vector<int> soil = add_bed(w, bed, t.soil);
+  BodyDef b = clump_body(s.seed, t.seed, pos, q);
+  b.motion = BodyMotion::prescribed;
+  b.prescribed.segments.push_back({cs.hold, t1, Vec3(0, 0, -v), Vec3::Zero(), pos});
+  b.prescribed.segments.push_back(
+      {t1, t2, Vec3(0, 0, v), Vec3::Zero(), pos - Vec3(0, 0, v * (t1 - cs.hold))});
+  const int seed = w.add_body(b);
+
+  CompressionResult res;
+  Accum acc;
+  std::vector<CompressionSample> rows;  // at the sample rate, for the recording set
+  LoopOptions lo;
+  lo.h5 = out / "compression.h5";
+  lo.frame_interval = s.frame_interval;
+  lo.write_contacts = opt.write_contacts;
+  lo.checkpoint = out / "compression.ckpt";
+  lo.checkpoint_every = opt.checkpoint_every;
+  lo.resume = opt.resume;
+  lo.label = "compression";
+  lo.progress = !opt.quiet;
+  const auto pack = [](const std::vector<CompressionSample>& vec) {
+    const std::uint64_t n = vec.size();
+    std::string bytes(reinterpret_cast<const char*>(&n), 8);
+    bytes.append(reinterpret_cast<const char*>(vec.data()), n * sizeof(CompressionSample));
+    return bytes;
+  };
+  const auto unpack = [](const std::string& bytes, std::size_t& at,
+                         std::vector<CompressionSample>& vec) {
+    std::uint64_t n = 0;
+    std::memcpy(&n, bytes.data() + at, 8);
+    at += 8;
+    vec.resize(n);
+    std::memcpy(vec.data(), bytes.data() + at, n * sizeof(CompressionSample));
+    at += n * sizeof(CompressionSample);
+  };
+  lo.save_state = [&] {
+    std::string bytes(reinterpret_cast<const char*>(&acc), sizeof acc);
+    return bytes + pack(res.curve) + pack(rows);
+  };
+  lo.load_state = [&](const std::string& bytes) {
+    if (bytes.size() < sizeof acc) throw InputError(lo.checkpoint, "short scenario state");
+    std::memcpy(&acc, bytes.data(), sizeof acc);
+    std::size_t at = sizeof acc;
+    unpack(bytes, at, res.curve);
+    unpack(bytes, at, rows);
+  };
+
+  Loop loop(w, lo);
+  std::printf(
+      "compression: %s, %s contacts, parameter set %s; %zu bed particles (%s), seed %s %.3f g, "
+      "probe %.3g mm/s to %.3g mm past first touch; dt = %.3g s (%.2f T_R)%s\n",
+      opt.preset.c_str(), to_string(s.contacts), s.params.set_name.c_str(), soil.size(),
+      bed.from_cache ? "cached bed" : "new bed", s.seed_shape.c_str(), s.seed.mass * 1e3, v * 1e3,
+      cs.max_depth * 1e3, w.dt(), w.dt() / w.rayleigh_time_step(),
+      loop.resumed() ? ", resumed" : "");
+  if (s.contacts == Contacts::bullet)
+    std::printf(
+        "compression: note: in Bullet mode the engine reports no contact forces on a prescribed "
+        "body, so the probe force reads 0 (force_measured = false in the summary)\n");
+
+  loop.run_until(t2, [&](const World& ww) {
+    const double travel = z_start - ww.position(seed).z();
+    const double f = ww.force(seed).z();  // soil on seed: + pushes it up = probe pushes down
+    const bool withdrawing = ww.time() > t1;
+    if (!acc.touched && f != 0.0) {
+      acc.touched = 1;
+      acc.t_touch = ww.time();
+      acc.travel_touch = travel;
+      acc.prev_travel = travel;
+      acc.prev_force = 0.0;
+      acc.elastic_touch = elastic(ww.energy());
+    }
+    if (!acc.touched) return true;
+    acc.work += 0.5 * (f + acc.prev_force) * (travel - acc.prev_travel);
+    acc.prev_travel = travel;
+    acc.prev_force = f;
+    acc.max_travel = std::max(acc.max_travel, travel - acc.travel_touch);
+    if (f > acc.peak) {
+      acc.peak = f;
+      acc.peak_travel = travel - acc.travel_touch;
+      const double el = elastic(ww.energy()) - acc.elastic_touch;
+      acc.inertia_ratio =
+          el > 0 ? bed_kinetic(ww, soil) / el : std::numeric_limits<double>::infinity();
+    }
+    if (withdrawing) acc.pull_off = std::min(acc.pull_off, f);
+    const CompressionSample smp{ww.time() - acc.t_touch, travel - acc.travel_touch, f, withdrawing};
+    res.curve.push_back(smp);
+    if (smp.time + 0.5 * ww.dt() >= acc.next_sample) {
+      rows.push_back(smp);
+      acc.next_sample += 1.0 / cs.sample_rate;
+    }
+    return true;
+  });
+  loop.close();
+
+  const double weight = s.seed.mass * 9.81;
+  const bool measured = s.contacts != Contacts::bullet;
+  res.inertia_ok = !(acc.inertia_ratio > cs.inertia_limit);
+  const double wall_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+  nlohmann::ordered_json& j = res.summary;
+  j["scenario"] = "compression";
+  j["preset"] = opt.preset;
+  j["contacts"] = to_string(s.contacts);
+  j["parameter_set"] = s.params.set_name;
+  j["seed_soil_surface_energy_J_m2"] = s.params.seed_soil.surface_energy;
+  j["peak_force_N"] = acc.peak;
+  j["pull_off_force_N"] = acc.pull_off;
+  j["adhesion_to_weight_ratio"] = -acc.pull_off / weight;
+  j["hysteresis_work_J"] = acc.work;
+  j["force_measured"] = measured;
+  j["first_touch_time_s"] = acc.touched ? acc.t_touch : -1.0;
+  j["max_depth_reached_mm"] = acc.max_travel * 1e3;
+  j["depth_at_peak_force_mm"] = acc.peak_travel * 1e3;
+  j["probe_speed_mm_s"] = v * 1e3;
+  j["inertia_ratio"] = acc.inertia_ratio;
+  j["inertia_limit"] = cs.inertia_limit;
+  j["inertia_ok"] = res.inertia_ok;
+  j["seed_shape"] = s.seed_shape;
+  j["seed_mass_g"] = s.seed.mass * 1e3;
+  j["seed_weight_N"] = weight;
+  j["paper_table1_pull_off_N"] =
+      std::isfinite(paper_pull_off(s.params.moisture_percent))
+          ? nlohmann::ordered_json(paper_pull_off(s.params.moisture_percent))
+          : nlohmann::ordered_json();
+  j["bed_particles"] = soil.size();
+  j["bed_key"] = bed.key;
+  j["bed_from_cache"] = bed.from_cache;
+  j["bed_surface_mm"] = bed.surface_z * 1e3;
+  j["time_step_s"] = w.dt();
+  j["steps"] = w.step_count();
+  j["simulated_time_s"] = w.time();
+  j["frames"] = loop.frames_written();
+  j["wall_time_s"] = wall_s;
+
+  // Recording set (FORMAT.md): the curve as the lab's texture analyser would export it.
+  RecordingSet rs;
+  rs.name = "seedsim compression, " + s.params.set_name + ", " + to_string(s.contacts);
+  rs.seed = s.seed_shape;
+  rs.seed_mass_g = s.seed.mass * 1e3;
+  rs.soil_moisture_percent = s.params.moisture_percent;
+  Recording r;
+  r.kind = "compression";
+  r.file = "compression_" + std::to_string(cs.trial) + ".csv";
+  r.keys = {{"trial", std::int64_t{cs.trial}},
+            {"probe_speed_mm_s", v * 1e3},
+            {"max_depth_mm", cs.max_depth * 1e3}};
+  r.columns = {"time_s", "displacement_mm", "force_N"};
+  r.comments = {"seedsim compression (simulated), time 0 at first touch"};
+  for (const CompressionSample& smp : rows)
+    r.rows.push_back({smp.time, smp.displacement * 1e3, smp.force});
+  rs.recordings.push_back(std::move(r));
+  rs.write(out / "recording");
+
+  // Figure 9 of the paper: force against displacement, pressing and withdrawing.
+  io::PlotSpec p;
+  char title[200];
+  std::snprintf(title, sizeof title,
+                "compression %s, %s: peak %.3g N, pull-off %.3g N (%.1f x weight)",
+                s.params.set_name.c_str(), to_string(s.contacts), acc.peak, acc.pull_off,
+                -acc.pull_off / weight);
+  p.title = title;
+  p.x_label = "probe displacement past first touch (mm)";
+  p.y_label = "force on the probe (N)";
+  io::Series down{"pressing", {}, {}}, up{"withdrawing", {}, {}};
+  for (const CompressionSample& smp : res.curve) {
+    io::Series& ser = smp.withdrawing ? up : down;
+    ser.x.push_back(smp.displacement * 1e3);
+    ser.y.push_back(smp.force);
+  }
+  if (up.x.empty() && down.x.empty()) down.x = {0.0}, down.y = {0.0};
+  p.series = {down, up};
+  const double paper = paper_pull_off(s.params.moisture_percent);
+  if (std::isfinite(paper)) {
+    double lo_x = 0, hi_x = cs.max_depth * 1e3;
+    for (const CompressionSample& smp : res.curve) lo_x = std::min(lo_x, smp.displacement * 1e3);
+    p.series.push_back({"paper Table 1 mean pull-off", {lo_x, hi_x}, {paper, paper}});
+  }
+  io::write_plot_png(out / "compression.png", p);
+
+  const std::filesystem::path summary =
+      opt.summary.empty() ? out / "compression_summary.json" : std::filesystem::path(opt.summary);
+  write_json(summary, j);
+  std::printf(
+      "compression: peak %.4g N, pull-off %.4g N (%.1f x seed weight), hysteresis %.4g J, depth "
+      "reached %.3f mm\n",
+      acc.peak, acc.pull_off, -acc.pull_off / weight, acc.work, acc.max_travel * 1e3);
+  std::printf("inertia check: bed kinetic / elastic energy at peak load = %.3g (limit %.3g): %s\n",
+              acc.inertia_ratio, cs.inertia_limit,
+              res.inertia_ok ? "negligible" : "NOT negligible, slow the probe down");
+  std::printf("wrote %s (+ .xdmf), %s, %s, %s in %.1f s\n", lo.h5.c_str(),
+              (out / "compression.png").c_str(), (out / "recording").c_str(), summary.c_str(),
+              wall_s);
+  return res;
+}
+
+}  // namespace seedsim::scenario
