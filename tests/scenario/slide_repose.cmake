@@ -3,3 +3,6 @@ if(TARGET seedsim_repose)
   seedsim_add_test(test_repose_measure LABEL unit SOURCES test_repose_measure.cpp
     LIBS seedsim_repose)
 endif()
+if(TARGET seedsim_slide)
+  seedsim_add_test(test_slide LABEL scenario SOURCES test_slide.cpp LIBS seedsim_slide)
+endif()
