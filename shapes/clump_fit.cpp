@@ -99,7 +99,7 @@ namespace {
 ClumpSphere grow_tangent_sphere(const MeshQuery& q, const Eigen::Vector3d& p,
                                 const Eigen::Vector3d& n, double r_max, double tol) {
   double lo = 0, hi = r_max;
-  for (int it = 0; it < 40; ++it) {
+  for (int it = 0; it < 28; ++it) {  // r_max / 2^28: far below any tolerance we use
     const double r = 0.5 * (lo + hi);
     if (q.signed_distance(p - r * n) >= r - tol) {
       lo = r;
@@ -625,29 +625,44 @@ Fidelity evaluate_fidelity(const MeshQuery& query, const std::vector<ClumpSphere
       }
     }
   }
-  double count = 0;
-  Eigen::Vector3d first = Eigen::Vector3d::Zero();
-  Eigen::Matrix3d second = Eigen::Matrix3d::Zero();
+  // Moments in grid-index units (plain scalars: this loop visits millions of cells and must
+  // stay cheap in unoptimised sanitizer builds too), converted to metres below.
+  double count = 0, sx = 0, sy = 0, sz = 0, sxx = 0, syy = 0, szz = 0, sxy = 0, sxz = 0, syz = 0;
   for (int i = 0; i < g.nx; ++i) {
     for (int j = 0; j < g.ny; ++j) {
       const std::size_t row = (static_cast<std::size_t>(i) * static_cast<std::size_t>(g.ny) +
                                static_cast<std::size_t>(j)) * static_cast<std::size_t>(g.nz);
+      double n_row = 0, sk = 0, skk = 0;
       for (int k = 0; k < g.nz; ++k) {
         if (mark[row + static_cast<std::size_t>(k)] == 0) continue;
-        const Eigen::Vector3d c = g.center(i, j, k);
-        count += 1;
-        first += c;
-        second += c * c.transpose();
+        n_row += 1;
+        sk += k;
+        skk += static_cast<double>(k) * k;
       }
+      if (n_row == 0) continue;
+      count += n_row;
+      sx += i * n_row;
+      sy += j * n_row;
+      sz += sk;
+      sxx += static_cast<double>(i) * i * n_row;
+      syy += static_cast<double>(j) * j * n_row;
+      szz += skk;
+      sxy += static_cast<double>(i) * j * n_row;
+      sxz += i * sk;
+      syz += j * sk;
     }
   }
   const double cell = h * h * h;
   f.union_volume = count * cell;
   f.volume_error = (f.union_volume - f.mesh_volume) / f.mesh_volume;
   if (count > 0) {
-    const Eigen::Vector3d com = first / count;
-    Eigen::Matrix3d cov = (second - count * com * com.transpose()) * cell;
-    cov += Eigen::Matrix3d::Identity() * (f.union_volume * h * h / 12.0);
+    // Index moments -> positions x = origin + h * index.
+    const Eigen::Vector3d mean_index(sx / count, sy / count, sz / count);
+    Eigen::Matrix3d idx_cov;
+    idx_cov << sxx, sxy, sxz, sxy, syy, syz, sxz, syz, szz;
+    idx_cov = idx_cov / count - mean_index * mean_index.transpose();
+    Eigen::Matrix3d cov = idx_cov * (h * h) * f.union_volume;  // int (x - com)(x - com)^T dV
+    cov += Eigen::Matrix3d::Identity() * (f.union_volume * h * h / 12.0);  // cell self-moment
     const Eigen::Matrix3d inertia = density * (cov.trace() * Eigen::Matrix3d::Identity() - cov);
     Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(inertia);
     Eigen::Vector3d moments = eig.eigenvalues();

@@ -12,31 +12,33 @@ using namespace seedsim::shapes;
 
 TEST(ShapesClumpUnit, SphereMeshGivesOneSphereAtTheCentreWithTheRightRadius) {
   const double radius = 1e-3;
-  TriMesh m = make_sphere(radius, 48, 96);
+  TriMesh m = make_sphere(radius, 24, 48);
   const Eigen::Vector3d centre(0.02, -0.01, 0.005);
   m.transform(Eigen::Matrix3d::Identity(), centre);  // off the origin, to be found
   ClumpRequest req;
   req.name = "sphere";
   req.density = 2650;
   req.fit.spheres = 1;
-  req.fit.fit_samples = 1500;
-  req.fidelity.surface_samples = 4000;
+  req.fit.fit_samples = 300;  // small: this test also runs under the sanitizers
+  req.fidelity.surface_samples = 2000;
+  req.fidelity.voxels_along_longest = 100;
   const Clump c = make_clump(m, req);
   ASSERT_EQ(c.spheres.size(), 1u);
   // Body frame origin is the mesh's centre of mass: the sphere sits there.
   EXPECT_LT(c.spheres[0].center.norm(), 1e-3 * radius);
   EXPECT_LT((c.com_in_mesh_frame - centre).norm(), 1e-3 * radius);
   EXPECT_NEAR(c.spheres[0].radius, radius, 5e-3 * radius);
-  // Mass from density and the mesh volume (4/3 pi r^3 within the faceting error).
+  // Mass from density and the mesh volume (4/3 pi r^3 less the faceting of a 24 x 48 mesh,
+  // which is 0.7 % here).
   const double v = 4.0 / 3.0 * std::numbers::pi * radius * radius * radius;
   EXPECT_NEAR(c.mass, 2650 * c.volume, 1e-12);
-  EXPECT_NEAR(c.volume, v, 5e-3 * v);
+  EXPECT_NEAR(c.volume, v, 1e-2 * v);
   EXPECT_NEAR(c.fidelity.volume_error, 0, 0.01);
   EXPECT_LT(c.fidelity.mean_surface_deviation, 5e-3 * radius);
 }
 
 TEST(ShapesClumpUnit, DensityFromMassAndBodyFrameOfARotatedSeed) {
-  TriMesh m = make_seed(SeedShape::spheroid, {}, 32, 48);
+  TriMesh m = make_seed(SeedShape::spheroid, {}, 20, 32);
   m.scale(1e-3);  // mm -> m
   const Eigen::Matrix3d rot =
       Eigen::AngleAxisd(0.6, Eigen::Vector3d(0.3, -1, 0.5).normalized()).toRotationMatrix();
@@ -45,9 +47,11 @@ TEST(ShapesClumpUnit, DensityFromMassAndBodyFrameOfARotatedSeed) {
   req.name = "spheroid";
   req.mass = 0.31e-3;
   req.fit.spheres = 4;
-  req.fit.fit_samples = 800;
-  req.fidelity.surface_samples = 2000;
-  req.fidelity.voxels_along_longest = 80;
+  req.fit.fit_samples = 300;
+  req.fit.max_iterations = 100;
+  req.fit.reseed_rounds = 1;
+  req.fidelity.surface_samples = 1000;
+  req.fidelity.voxels_along_longest = 50;
   const Clump c = make_clump(m, req);
   EXPECT_NEAR(c.density * c.volume, 0.31e-3, 1e-12);
   EXPECT_GT(c.density, 1150);  // ~1222 kg/m^3 for the 253.8 mm^3 ellipsoid
