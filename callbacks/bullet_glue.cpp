@@ -70,6 +70,7 @@ struct BulletBackend::Impl {
   std::vector<PoseMotionState*> body_states;          // bullet mode, prescribed bodies
   std::vector<std::vector<Vec3>> wall_mesh_vertices;  // mesh walls and cylinders (bullet mode)
   double padding = 0.0;
+  double margin = 0.0;  // candidate distance beyond touching, this detection
 
   Impl(World& w) : world(w), dem(w.config().mode == ContactMode::dem) {}
 
@@ -291,28 +292,9 @@ struct BulletBackend::Impl {
   }
 
   void sphere_pair(std::size_t sa, std::size_t sb) {
-    const Vec3& ca = world.sphere_pos_[sa];
-    const Vec3& cb = world.sphere_pos_[sb];
-    const double ra = world.sphere_radius_[sa], rb = world.sphere_radius_[sb];
-    const Vec3 d = cb - ca;
-    const double dist2 = d.squaredNorm();
-    const double rs = ra + rb;
-    if (dist2 >= rs * rs) return;
-    const double dist = std::sqrt(dist2);
-    if (dist == 0.0) return;  // coincident centres: no defined normal (refused at set-up)
-    RawContact c;
-    const std::size_t a = static_cast<std::size_t>(world.sphere_body_[sa]);
-    const std::size_t b = static_cast<std::size_t>(world.sphere_body_[sb]);
-    c.key = {static_cast<std::uint32_t>(a),
-             static_cast<std::uint32_t>(sa - world.first_sphere(static_cast<int>(a))),
-             static_cast<std::uint32_t>(b),
-             static_cast<std::uint32_t>(sb - world.first_sphere(static_cast<int>(b)))};
-    c.normal = d / dist;
-    c.overlap = rs - dist;
-    c.point = ca + (ra - 0.5 * c.overlap) * c.normal;
-    c.radius_a = ra;
-    c.radius_b = rb;
-    world.report_contact(c);
+    const Vec3 d = world.sphere_pos_[sb] - world.sphere_pos_[sa];
+    const double reach = world.sphere_radius_[sa] + world.sphere_radius_[sb] + margin;
+    if (d.squaredNorm() < reach * reach) world.report_pair_candidate(sa, sb);
   }
 
   void body_body(std::size_t a, std::size_t b, const btCollisionObject* ob) {
@@ -341,11 +323,10 @@ struct BulletBackend::Impl {
     const Quat qb_inv = world.q_[b].conjugate();
     for (std::size_t i = 0; i < na; ++i) {
       const Vec3 local = qb_inv * (world.sphere_pos_[a0 + i] - world.x_[b]);
-      const double r = world.sphere_radius_[a0 + i];
+      const double r = world.sphere_radius_[a0 + i] + margin;
       const btDbvtVolume vol = btDbvtVolume::FromCR(bt(local), r);
       hits.clear();
       tree_b->collideTV(tree_b->m_root, vol, col);
-      std::sort(hits.begin(), hits.end());
       for (int j : hits) sphere_pair(a0 + i, b0 + static_cast<std::size_t>(j));
     }
   }
@@ -359,96 +340,54 @@ struct BulletBackend::Impl {
     const std::size_t s0 = world.first_sphere(ib), ns = world.sphere_count(ib);
     for (std::size_t k = 0; k < ns; ++k) {
       const std::size_t s = s0 + k;
-      const Vec3 c = world.sphere_pos_[s];
-      const double r = world.sphere_radius_[s];
-      const Vec3 local = q_inv * (c - pose.position);
-      if (def.kind == WallKind::mesh) {
-        mesh_contacts(b, k, w, def, pose, local, r, wall_obj);
-        continue;
-      }
-      SurfacePoint sp;
+      const double reach = world.sphere_radius_[s] + margin;
+      const Vec3 local = q_inv * (world.sphere_pos_[s] - pose.position);
+      double distance = 0.0;
       switch (def.kind) {
         case WallKind::plane:
-          sp = closest_on_plane(local);
+          distance = closest_on_plane(local).distance;
           break;
         case WallKind::box:
-          sp = closest_on_box(def.half_extents, local);
+          distance = closest_on_box(def.half_extents, local).distance;
           break;
         case WallKind::cylinder:
-          sp = closest_on_cylinder(def.radius, def.height, local);
+          distance = closest_on_cylinder(def.radius, def.height, local).distance;
           break;
         case WallKind::mesh:
-          break;
+          mesh_candidates(s, w, local, reach, wall_obj);
+          continue;
       }
-      report_wall(b, k, w, 0, pose, local, sp, r);
+      if (distance < reach) world.report_wall_candidate(s, w, -1);
     }
   }
 
-  void report_wall(std::size_t b, std::size_t child, std::size_t w, std::uint32_t slot,
-                   const Pose& pose, const Vec3& local, const SurfacePoint& sp, double r) {
-    if (sp.distance >= r) return;
-    Vec3 n_local;
-    const Vec3 diff = sp.point - local;
-    const double len = diff.norm();
-    if (len > 1e-14 * r) {
-      n_local = sp.distance >= 0 ? Vec3(diff / len) : Vec3(-diff / len);
-    } else {
-      n_local = Vec3(0, 0, -1);  // centre exactly on a plane-like surface: push along +z
-    }
-    RawContact c;
-    c.key = {static_cast<std::uint32_t>(b), static_cast<std::uint32_t>(child),
-             static_cast<std::uint32_t>(w) | ContactKey::kWallBit, slot};
-    c.normal = pose.orientation * n_local;
-    c.overlap = r - sp.distance;
-    c.point = world.sphere_pos_[world.first_sphere(static_cast<int>(b)) + child] +
-              (r - 0.5 * c.overlap) * c.normal;
-    c.radius_a = r;
-    c.radius_b = 0.0;
-    world.report_contact(c);
-  }
-
-  void mesh_contacts(std::size_t b, std::size_t child, std::size_t w, const WallDef& def,
-                     const Pose& pose, const Vec3& local, double r,
-                     const btCollisionObject* wall_obj) {
+  /// Triangles within `reach` of the sphere, found through Bullet's triangle BVH.
+  void mesh_candidates(std::size_t s, std::size_t w, const Vec3& local, double reach,
+                       const btCollisionObject* wall_obj) {
     struct Tri : btTriangleCallback {
       Vec3 p;
-      double r;
-      std::vector<std::pair<int, SurfacePoint>> found;
+      double reach;
+      std::vector<int> found;
       void processTriangle(btVector3* v, int /*part*/, int index) override {
-        SurfacePoint sp = closest_on_triangle(ei(v[0]), ei(v[1]), ei(v[2]), p);
-        if (sp.distance < r) found.emplace_back(index, sp);
+        if (closest_on_triangle(ei(v[0]), ei(v[1]), ei(v[2]), p).distance < reach) {
+          found.push_back(index);
+        }
       }
     } cb;
     cb.p = local;
-    cb.r = r;
+    cb.reach = reach;
     const auto* mesh = static_cast<const btConcaveShape*>(wall_obj->getCollisionShape());
-    const btVector3 lo = bt(local) - btVector3(r, r, r), hi = bt(local) + btVector3(r, r, r);
+    const btVector3 lo = bt(local) - btVector3(reach, reach, reach);
+    const btVector3 hi = bt(local) + btVector3(reach, reach, reach);
     mesh->processAllTriangles(&cb, lo, hi);
-    (void)def;
-    // One contact per touched face; edge and vertex contacts only where no face is touched,
-    // and each distinct closest point once (two triangles share an edge).
-    const bool any_face = std::any_of(cb.found.begin(), cb.found.end(),
-                                      [](const auto& f) { return f.second.on_face; });
-    std::vector<SurfacePoint> kept;
-    std::sort(cb.found.begin(), cb.found.end(),
-              [](const auto& x, const auto& y) { return x.first < y.first; });
-    for (const auto& [index, sp] : cb.found) {
-      if (any_face && !sp.on_face) continue;
-      const bool dup = std::any_of(kept.begin(), kept.end(), [&](const SurfacePoint& k) {
-        return (k.point - sp.point).norm() <= 1e-9 * r;
-      });
-      if (!dup) kept.push_back(sp);
-    }
-    std::stable_sort(kept.begin(), kept.end(), [](const SurfacePoint& x, const SurfacePoint& y) {
-      return x.distance < y.distance;
-    });
-    for (std::size_t k = 0; k < kept.size(); ++k) {
-      report_wall(b, child, w, static_cast<std::uint32_t>(k), pose, local, kept[k], r);
-    }
+    for (int t : cb.found) world.report_wall_candidate(s, w, t);
   }
 
-  void detect() {
-    set_globals();
+  void detect(double candidate_margin) {
+    margin = candidate_margin;
+    // AABBs padded by half the margin each, so every pair within the margin is a candidate.
+    gDbvtMargin = padding;
+    gContactBreakingThreshold = 0.5 * margin + padding;
     for (std::size_t b = 0; b < body_objects.size(); ++b) {
       body_objects[b]->setWorldTransform(bt(world.x_[b], world.q_[b]));
     }
@@ -538,8 +477,8 @@ BulletBackend::BulletBackend(World& world) : impl_(std::make_unique<Impl>(world)
   impl_->build();
 }
 BulletBackend::~BulletBackend() = default;
-void BulletBackend::detect_contacts() {
-  impl_->detect();
+void BulletBackend::detect_candidates(double margin) {
+  impl_->detect(margin);
 }
 void BulletBackend::step_bullet(double dt) {
   impl_->step_bullet(dt);

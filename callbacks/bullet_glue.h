@@ -23,8 +23,11 @@
 //   (btCompoundShape::getDynamicAabbTree), and tests each surviving child pair exactly
 //   (|c_a - c_b| < r_a + r_b). For walls it takes the wall's exact surface (plane, box, open
 //   cylinder shell in closed form; triangle meshes through Bullet's triangle BVH with an exact
-//   sphere-triangle distance). What it may touch: it only appends RawContact records to the
-//   world (World::report_contact); it never changes bodies, the contact table or Bullet state.
+//   sphere-triangle distance). What it may touch: it only appends candidates to the world
+//   (World::report_pair_candidate, report_wall_candidate); it never changes bodies, the
+//   contact table or Bullet state. The world then computes the exact overlap of every
+//   candidate itself, every step: with a skin (WorldConfig::skin) Bullet is asked again only
+//   when something has moved half the skin; with no skin it is asked every step.
 //
 // Why not Bullet's manifolds
 //   - Bullet's sphere-sphere algorithm clears its manifold every step, so a manifold point
@@ -37,7 +40,7 @@
 //   world's own table keyed by (body, child sphere, body or wall, child sphere or slot).
 //
 // What happens to history when a contact ends
-//   A key that is not reported in a step has ended: its energy books are closed
+//   A key that is not in contact in a step has ended: its energy books are closed
 //   (law::finish_contact) and its record is erased, so a new contact of the same spheres starts
 //   virgin, as EEPA requires. Mesh contacts are keyed by rank (nearest first) per sphere and
 //   mesh, so a sphere rolling across triangle edges keeps its springs.
@@ -64,8 +67,9 @@ class BulletBackend {
   BulletBackend& operator=(const BulletBackend&) = delete;
 
   /// ContactMode::dem: move Bullet's objects to the world's poses and run collision detection;
-  /// the near callback reports every child-sphere contact to the world.
-  void detect_contacts();
+  /// the near callback reports every child-sphere pair and sphere-wall pair closer than
+  /// `margin` beyond touching to the world as a candidate (World::report_*_candidate).
+  void detect_candidates(double margin);
   /// ContactMode::bullet: one step of Bullet's own solver, then copy the state back.
   void step_bullet(double dt);
   /// Overlapping pairs in the broadphase after the last detection.

@@ -5,11 +5,18 @@ add_library(seedsim_engine STATIC
   walls.cpp
   world.cpp
   checkpoint.cpp
+  contacts.cpp
   settle_case.cpp
   ${PROJECT_SOURCE_DIR}/callbacks/bullet_glue.cpp)
 target_include_directories(seedsim_engine PUBLIC ${PROJECT_SOURCE_DIR}/src ${PROJECT_SOURCE_DIR}/callbacks)
 target_link_libraries(seedsim_engine PUBLIC seedsim_laws seedsim_common Eigen3::Eigen
   PRIVATE seedsim_bullet seedsim_options)
+# Threads for the force loop and integration (GCC's OpenMP runtime, part of the compiler).
+find_package(OpenMP)
+if(OpenMP_CXX_FOUND)
+  target_link_libraries(seedsim_engine PUBLIC OpenMP::OpenMP_CXX)
+  target_compile_definitions(seedsim_engine PRIVATE SEEDSIM_OPENMP)
+endif()
 
 # seedsim_output: a World's run to HDF5/XDMF through seedsim_io.
 add_library(seedsim_output STATIC output.cpp)

@@ -1,7 +1,7 @@
 // World checkpoints: a flat little-endian binary file. Layout (all 8-byte fields):
 //   magic "SEEDCKP1", format version, setup hash, time, step, tally (12 doubles),
 //   per body: x, q (w x y z), v, L, w, f, t, per contact: key (4 x u32 as 2 u64) + history
-//   (its doubles in declaration order) + stamp. Written to "<path>.tmp" then renamed, so a
+//   (its doubles in a fixed order) + age + branch. Written to "<path>.tmp" then renamed, so a
 //   checkpoint on disk is always complete.
 #include <cstring>
 #include <fstream>
@@ -200,19 +200,15 @@ void World::save_checkpoint(const std::filesystem::path& path) const {
       o.v3(f_[b]);
       o.v3(t_[b]);
     }
-    std::vector<ContactKey> keys;
-    keys.reserve(table_.size());
-    for (const auto& kv : table_) keys.push_back(kv.first);
-    std::sort(keys.begin(), keys.end());
-    o.u(keys.size());
-    for (const ContactKey& k : keys) {
-      const TableEntry& e = table_.at(k);
+    o.u(active_keys_.size());
+    for (std::size_t c = 0; c < active_keys_.size(); ++c) {
+      const ContactKey& k = active_keys_[c];
+      const law::ContactHistory& h = active_hist_[c];
       o.u((std::uint64_t{k.body_a} << 32) | k.child_a);
       o.u((std::uint64_t{k.body_b} << 32) | k.child_b);
-      history_fields([&](double v) { o.d(v); }, e.history);
-      o.u(e.history.steps);
-      o.u(static_cast<std::uint64_t>(e.history.branch));
-      o.u(static_cast<std::uint64_t>(e.stamp));
+      history_fields([&](double v) { o.d(v); }, h);
+      o.u(h.steps);
+      o.u(static_cast<std::uint64_t>(h.branch));
     }
     f.flush();
     if (!f) throw InputError(tmp, "writing the checkpoint failed (disk full?)");
@@ -249,18 +245,22 @@ void World::load_checkpoint(const std::filesystem::path& path) {
     f_[b] = in.v3();
     t_[b] = in.v3();
   }
-  table_.clear();
+  active_keys_.clear();
+  active_hist_.clear();
   const std::uint64_t n = in.u();
   for (std::uint64_t c = 0; c < n; ++c) {
     const std::uint64_t a = in.u(), b = in.u();
-    const ContactKey k{static_cast<std::uint32_t>(a >> 32), static_cast<std::uint32_t>(a),
-                       static_cast<std::uint32_t>(b >> 32), static_cast<std::uint32_t>(b)};
-    TableEntry& e = table_[k];
-    history_fields([&](double& v) { v = in.d(); }, e.history);
-    e.history.steps = static_cast<std::uint32_t>(in.u());
-    e.history.branch = static_cast<law::Branch>(in.u());
-    e.stamp = static_cast<std::int64_t>(in.u());
+    active_keys_.push_back({static_cast<std::uint32_t>(a >> 32), static_cast<std::uint32_t>(a),
+                            static_cast<std::uint32_t>(b >> 32), static_cast<std::uint32_t>(b)});
+    law::ContactHistory h;
+    history_fields([&](double& v) { v = in.d(); }, h);
+    h.steps = static_cast<std::uint32_t>(in.u());
+    h.branch = static_cast<law::Branch>(in.u());
+    active_hist_.push_back(h);
   }
+  // The neighbour list is rebuilt at the next step: any list holding every pair within the
+  // skin gives the same contacts, so the continuation stays bit-identical.
+  candidates_valid_ = false;
   update_spheres();
 }
 

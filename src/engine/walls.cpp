@@ -73,6 +73,35 @@ SurfacePoint closest_on_triangle(const Vec3& a, const Vec3& b, const Vec3& c, co
   return make(a + ab * (vb * denom) + ac * (vc * denom), true);
 }
 
+void mesh_surface_points(const WallDef& mesh, const int* triangles, std::size_t count,
+                         const Vec3& p, double r, std::vector<SurfacePoint>& out) {
+  out.clear();
+  // Triangles arrive in ascending index order (the candidate list is sorted).
+  SurfacePoint found[64];
+  std::size_t n = 0;
+  bool any_face = false;
+  for (std::size_t k = 0; k < count && n < 64; ++k) {
+    const auto& t = mesh.triangles[static_cast<std::size_t>(triangles[k])];
+    const SurfacePoint sp = closest_on_triangle(mesh.vertices[static_cast<std::size_t>(t[0])],
+                                                mesh.vertices[static_cast<std::size_t>(t[1])],
+                                                mesh.vertices[static_cast<std::size_t>(t[2])], p);
+    if (sp.distance >= r) continue;
+    found[n++] = sp;
+    any_face = any_face || sp.on_face;
+  }
+  for (std::size_t k = 0; k < n; ++k) {
+    const SurfacePoint& sp = found[k];
+    if (any_face && !sp.on_face) continue;
+    const bool dup = std::any_of(out.begin(), out.end(), [&](const SurfacePoint& q) {
+      return (q.point - sp.point).norm() <= 1e-9 * r;
+    });
+    if (!dup) out.push_back(sp);
+  }
+  std::stable_sort(out.begin(), out.end(), [](const SurfacePoint& x, const SurfacePoint& y) {
+    return x.distance < y.distance;
+  });
+}
+
 namespace {
 Quat rotation_to(const Vec3& normal) {
   return Quat::FromTwoVectors(Vec3::UnitZ(), normal.normalized());

@@ -44,6 +44,12 @@ SurfacePoint closest_on_box(const Vec3& half, const Vec3& p);
 SurfacePoint closest_on_cylinder(double radius, double height, const Vec3& p);
 SurfacePoint closest_on_triangle(const Vec3& a, const Vec3& b, const Vec3& c, const Vec3& p);
 
+/// The contacts of a sphere (centre `p` in the mesh's local frame, radius r) with the listed
+/// triangles of a mesh wall, nearest first: one per touched face; edge and vertex contacts only
+/// where no face is touched, each distinct closest point once (two triangles share an edge).
+void mesh_surface_points(const WallDef& mesh, const int* triangles, std::size_t count,
+                         const Vec3& p, double r, std::vector<SurfacePoint>& out);
+
 /// Helpers to make common walls.
 WallDef make_plane(const std::string& name, int type, const Vec3& point, const Vec3& normal);
 WallDef make_box(const std::string& name, int type, const Vec3& center, const Vec3& half_extents);

@@ -12,6 +12,10 @@
 #include "common/error.h"
 #include "laws/time_step.h"
 
+#ifdef SEEDSIM_OPENMP
+#include <omp.h>
+#endif
+
 namespace seedsim {
 
 const char* to_string(ContactMode m) {
@@ -189,6 +193,14 @@ void World::initialize() {
   choose_time_step();
   update_kinematics();
   update_spheres();
+  double r_min = std::numeric_limits<double>::infinity();
+  for (double r : sphere_radius_) r_min = std::min(r_min, r);
+  skin_length_ = std::isfinite(r_min) ? config_.skin * r_min : 0.0;
+#ifdef SEEDSIM_OPENMP
+  threads_ = config_.threads > 0 ? config_.threads : omp_get_max_threads();
+#else
+  threads_ = 1;
+#endif
   bullet_ = std::make_unique<BulletBackend>(*this);
   initialized_ = true;
   if (config_.mode == ContactMode::dem) compute_forces();
@@ -319,116 +331,6 @@ Vec3 World::point_velocity_b(const ContactKey& k, const Vec3& p) const {
                                    std::max(0.0, time_ - 0.5 * config_.dt));
   }
   return v_[k.body_b] + w_[k.body_b].cross(p - x_[k.body_b]);
-}
-
-void World::compute_forces() {
-  for (std::size_t b = 0; b < x_.size(); ++b) {
-    f_[b] = is_free(b) ? Vec3(mass_[b] * config_.gravity) : Vec3::Zero();
-    t_[b].setZero();
-  }
-  raw_.clear();
-  bullet_->detect_contacts();
-  std::sort(raw_.begin(), raw_.end(),
-            [](const RawContact& x, const RawContact& y) { return x.key < y.key; });
-  records_.clear();
-  const std::int64_t stamp = step_ + 1;
-  double stored_n = 0.0, stored_t = 0.0, stored_r = 0.0;
-  for (const RawContact& c : raw_) {
-    const std::size_t a = c.key.body_a;
-    const bool wall = c.key.is_wall();
-    const std::size_t b = wall ? 0 : c.key.body_b;
-    const int type_b = wall ? walls_[c.key.wall()].type : type_[b];
-    const std::size_t li = pair_index(type_[a], type_b);
-    if (!has_law_[li]) continue;  // refused at initialize(); kept for safety
-    const law::PairLaw& law = laws_[li];
-
-    law::ContactGeometry g;
-    g.overlap = c.overlap;
-    g.normal = c.normal;
-    const Vec3 va = v_[a] + w_[a].cross(c.point - x_[a]);
-    g.velocity = va - point_velocity_b(c.key, c.point);
-    g.omega_i = w_[a];
-    g.arm_i = (c.point - x_[a]).norm();
-    const bool b_infinite = wall || !is_free(b);
-    const double mass_b = b_infinite ? std::numeric_limits<double>::infinity() : mass_[b];
-    const double mass_a = is_free(a) ? mass_[a] : std::numeric_limits<double>::infinity();
-    g.mass_eff = law::effective_mass(mass_a, mass_b);
-    g.radius_eff = law::effective_radius(c.radius_a, c.radius_b);
-    g.rolling_inertia_i = is_free(a) ? inertia_[a].mean() + mass_[a] * g.arm_i * g.arm_i : 0.0;
-    if (!wall) {
-      g.omega_j = w_[b];
-      g.arm_j = (c.point - x_[b]).norm();
-      g.rolling_inertia_j = is_free(b) ? inertia_[b].mean() + mass_[b] * g.arm_j * g.arm_j : 0.0;
-    }
-    g.j_is_wall = wall;
-    g.dt = config_.dt;
-
-    TableEntry& entry = table_[c.key];
-    entry.stamp = stamp;
-    const law::ContactResult r = law::evaluate_contact(law, g, entry.history);
-
-    f_[a] += r.force;
-    t_[a] += (c.point - x_[a]).cross(r.force) + r.torque_i;
-    if (!wall) {
-      f_[b] -= r.force;
-      t_[b] += (c.point - x_[b]).cross(-r.force) + r.torque_j;
-    }
-    tally_.normal_damping += r.energy.normal_damping;
-    tally_.tangential_damping += r.energy.tangential_damping;
-    tally_.sliding += r.energy.sliding;
-    tally_.rolling += r.energy.rolling;
-    tally_.hysteresis += r.energy.hysteresis;
-    tally_.numerical += r.energy.numerical;
-    entry.history.last_point = c.point;
-    stored_n += r.stored_normal;
-    stored_t += r.stored_tangential;
-    stored_r += r.stored_rolling;
-    // Work by walls and prescribed bodies: the power they deliver is (force on the other
-    // body) . (their material velocity at the contact); here with half-step velocities.
-    if (b_infinite) tally_.boundary_work += r.force.dot(point_velocity_b(c.key, c.point)) * g.dt;
-    if (!is_free(a)) tally_.boundary_work -= r.force.dot(va) * g.dt;
-    if (config_.record_contacts) {
-      ContactRecord rec;
-      rec.key = c.key;
-      rec.point = c.point;
-      rec.normal = c.normal;
-      rec.overlap = c.overlap;
-      rec.force = r.force;
-      rec.normal_force = r.normal_force;
-      rec.branch = r.branch;
-      rec.sliding = r.sliding;
-      records_.push_back(rec);
-    }
-  }
-  contact_count_ = raw_.size();
-  tally_.stored_normal = stored_n;
-  tally_.stored_tangential = stored_t;
-  tally_.stored_rolling = stored_r;
-  // Contacts not seen this step have ended: close their books and forget them, in key order
-  // so the energy sums do not depend on the hash table's layout (a resumed run rebuilds it).
-  ended_.clear();
-  for (const auto& [key, entry] : table_) {
-    if (entry.stamp != stamp) ended_.push_back(key);
-  }
-  std::sort(ended_.begin(), ended_.end());
-  for (const ContactKey& k : ended_) {
-    const auto it = table_.find(k);
-    const int tb = k.is_wall() ? walls_[k.wall()].type : type_[k.body_b];
-    // The step that ended it moved the bodies by their current (half-step) velocities.
-    const law::ContactHistory& h = it->second.history;
-    law::ContactGeometry last;
-    const Vec3 va = v_[k.body_a] + w_[k.body_a].cross(h.last_point - x_[k.body_a]);
-    last.velocity = va - point_velocity_b(k, h.last_point);
-    last.omega_i = w_[k.body_a];
-    if (!k.is_wall()) last.omega_j = w_[k.body_b];
-    last.dt = config_.dt;
-    const law::EnergyStep e = law::finish_contact(laws_[pair_index(type_[k.body_a], tb)], h, &last);
-    tally_.hysteresis += e.hysteresis;
-    tally_.sliding += e.sliding;
-    tally_.rolling += e.rolling;
-    tally_.numerical += e.numerical;
-    table_.erase(it);
-  }
 }
 
 double World::kinetic_energy() const {

@@ -69,6 +69,15 @@ struct WorldConfig {
   /// and make every millimetre sphere a candidate of every other.
   double broadphase_padding = 0.05;
   bool record_contacts = true;  ///< keep the per-step contact list for output
+  /// Neighbour-list skin as a fraction of the smallest sphere radius. > 0: Bullet is asked
+  /// for candidate child-sphere pairs within the skin only when some sphere (or moving wall)
+  /// has moved half the skin since the last list; the exact overlaps of the listed pairs are
+  /// computed every step. 0: Bullet's broadphase and the near callback run every step (the
+  /// per-step path; the same contacts and forces, for comparison and benchmarks).
+  double skin = 0.4;
+  /// Threads for the force loop (OpenMP); 0 = all cores. Results do not depend on it:
+  /// contacts are evaluated independently and summed in key order on one thread.
+  int threads = 1;
 };
 
 /// Energy bookkeeping of the whole world (unit: J). Everything but `kinetic`, `potential` and
@@ -210,8 +219,16 @@ class World {
   std::uint64_t setup_hash() const;
   std::uint64_t state_hash() const;
 
-  /// Called by the glue for each child-sphere contact it finds in one step.
-  void report_contact(const RawContact& c) { raw_.push_back(c); }
+  // ---- for the glue ---------------------------------------------------------------------------
+  /// Distance beyond touching within which the glue reports candidates (unit: m).
+  double candidate_margin() const { return candidate_margin_; }
+  /// A child-sphere pair within the margin (sphere indices, any order).
+  void report_pair_candidate(std::size_t sphere_a, std::size_t sphere_b);
+  /// A sphere within the margin of a wall; `triangle` is the mesh triangle, -1 otherwise.
+  void report_wall_candidate(std::size_t sphere, std::size_t wall, int triangle);
+  /// Neighbour-list rebuilds so far (the per-step path rebuilds every step).
+  std::int64_t candidate_rebuilds() const { return rebuilds_; }
+  std::size_t candidate_count() const { return candidates_.size(); }
 
  private:
   friend class BulletBackend;
@@ -257,13 +274,49 @@ class World {
 
   std::vector<WallDef> walls_;
 
-  struct TableEntry {
-    law::ContactHistory history;
-    std::int64_t stamp = 0;
+  // Candidates: child-sphere pairs and sphere-wall pairs within the margin, sorted by key.
+  struct Candidate {
+    ContactKey key;
+    std::uint32_t sphere_a = 0;
+    std::uint32_t other = 0;                    ///< sphere b, or the wall index
+    std::int32_t tri_begin = 0, tri_count = 0;  ///< mesh triangles in candidate_tris_
   };
-  std::unordered_map<ContactKey, TableEntry, ContactKeyHash> table_;
+  struct CandidateReport {
+    ContactKey key;
+    std::uint32_t sphere_a, other;
+    std::int32_t tri;
+  };
+  struct WallFrame {
+    Vec3 position{0, 0, 0};
+    Eigen::Matrix3d rotation = Eigen::Matrix3d::Identity();  ///< local -> world
+  };
+  void rebuild_candidates();
+  bool candidates_stale();
+  void narrowphase();
+  void update_wall_frames();
+  RawContact wall_contact(std::size_t s, std::size_t w, const SurfacePoint& sp,
+                          std::uint32_t slot) const;
+
+  std::vector<CandidateReport> reports_;
+  std::vector<Candidate> candidates_;
+  std::vector<int> candidate_tris_;
+  std::vector<Vec3> build_sphere_pos_;
+  std::vector<Pose> build_wall_pose_;
+  std::vector<WallFrame> wall_frames_;
+  double candidate_margin_ = 0.0;
+  double skin_length_ = 0.0;
+  int threads_ = 1;
+  bool candidates_valid_ = false;
+  std::int64_t rebuilds_ = 0;
+  // Contacts in contact, sorted by key, with their history (no hashing per step: the new
+  // step's sorted contacts are merged with the previous step's in one linear pass).
+  std::vector<ContactKey> active_keys_;
+  std::vector<law::ContactHistory> active_hist_;
+  std::vector<law::ContactHistory> next_hist_;
+  std::vector<ContactKey> ended_keys_;
+  std::vector<law::ContactHistory> ended_hist_;
   std::vector<RawContact> raw_;
-  std::vector<ContactKey> ended_;
+  std::vector<law::ContactResult> results_;
   std::vector<ContactRecord> records_;
   std::size_t contact_count_ = 0;
   EnergyTally tally_;

@@ -1,0 +1,350 @@
+// The contact pipeline of ContactMode::dem, one step:
+//   1. candidates: child-sphere pairs and sphere-wall pairs within a margin, from Bullet
+//      (callbacks/bullet_glue.h), sorted by key. With a skin the list is kept until some
+//      sphere or moving wall has moved half the skin (the Verlet-list criterion: two spheres
+//      closing in can only meet after one of them moved skin/2); without one it is rebuilt
+//      every step with zero margin, which is the per-step Bullet path.
+//   2. narrowphase: the exact overlap of each candidate, in candidate order, so contacts come
+//      out sorted by key. Both paths run this same code, hence the same contacts and forces.
+//   3. merge: the sorted contacts of this step against the sorted contacts of the last one, in
+//      one linear pass: matched keys keep their history, new ones start virgin, the rest ended.
+//   4. laws: every contact evaluated independently (in parallel when threads > 1).
+//   5. accumulation of forces, torques and energy tallies in key order, on one thread, so the
+//      sums and therefore the results do not depend on the thread count.
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "engine/world.h"
+
+#ifdef SEEDSIM_OPENMP
+#include <omp.h>
+#endif
+
+namespace seedsim {
+
+void World::report_pair_candidate(std::size_t sa, std::size_t sb) {
+  std::size_t a = static_cast<std::size_t>(sphere_body_[sa]);
+  std::size_t b = static_cast<std::size_t>(sphere_body_[sb]);
+  if (a > b) {
+    std::swap(a, b);
+    std::swap(sa, sb);
+  }
+  const ContactKey key{
+      static_cast<std::uint32_t>(a), static_cast<std::uint32_t>(sa - sphere_begin_[a]),
+      static_cast<std::uint32_t>(b), static_cast<std::uint32_t>(sb - sphere_begin_[b])};
+  reports_.push_back({key, static_cast<std::uint32_t>(sa), static_cast<std::uint32_t>(sb), -1});
+}
+
+void World::report_wall_candidate(std::size_t s, std::size_t w, int triangle) {
+  const std::size_t b = static_cast<std::size_t>(sphere_body_[s]);
+  const ContactKey key{static_cast<std::uint32_t>(b),
+                       static_cast<std::uint32_t>(s - sphere_begin_[b]),
+                       static_cast<std::uint32_t>(w) | ContactKey::kWallBit, 0};
+  reports_.push_back({key, static_cast<std::uint32_t>(s), static_cast<std::uint32_t>(w), triangle});
+}
+
+void World::update_wall_frames() {
+  wall_frames_.resize(walls_.size());
+  for (std::size_t w = 0; w < walls_.size(); ++w) {
+    const Pose p = wall_pose(static_cast<int>(w));
+    wall_frames_[w].position = p.position;
+    wall_frames_[w].rotation = p.orientation.toRotationMatrix();
+  }
+}
+
+void World::rebuild_candidates() {
+  candidate_margin_ = skin_length_;
+  reports_.clear();
+  bullet_->detect_candidates(candidate_margin_);
+  std::sort(reports_.begin(), reports_.end(),
+            [](const CandidateReport& x, const CandidateReport& y) {
+              return x.key < y.key || (x.key == y.key && x.tri < y.tri);
+            });
+  candidates_.clear();
+  candidate_tris_.clear();
+  for (std::size_t k = 0; k < reports_.size(); ++k) {
+    const CandidateReport& r = reports_[k];
+    if (!candidates_.empty() && candidates_.back().key == r.key) {
+      if (r.tri >= 0 && candidate_tris_.back() != r.tri) {  // another triangle of that mesh
+        candidate_tris_.push_back(r.tri);
+        ++candidates_.back().tri_count;
+      }
+      continue;  // the same pair reported twice (two broadphase pairs cannot, but be safe)
+    }
+    Candidate c;
+    c.key = r.key;
+    c.sphere_a = r.sphere_a;
+    c.other = r.other;
+    if (r.tri >= 0) {
+      c.tri_begin = static_cast<std::int32_t>(candidate_tris_.size());
+      c.tri_count = 1;
+      candidate_tris_.push_back(r.tri);
+    }
+    candidates_.push_back(c);
+  }
+  build_sphere_pos_ = sphere_pos_;
+  build_wall_pose_.resize(walls_.size());
+  for (std::size_t w = 0; w < walls_.size(); ++w)
+    build_wall_pose_[w] = wall_pose(static_cast<int>(w));
+  candidates_valid_ = skin_length_ > 0.0;
+  ++rebuilds_;
+}
+
+bool World::candidates_stale() {
+  if (!candidates_valid_) return true;
+  const double limit2 = 0.25 * skin_length_ * skin_length_;
+  double worst = 0.0;
+  Vec3 lo = Vec3::Constant(std::numeric_limits<double>::infinity()), hi = -lo;
+  const std::size_t m = sphere_pos_.size();
+  for (std::size_t s = 0; s < m; ++s) {
+    worst = std::max(worst, (sphere_pos_[s] - build_sphere_pos_[s]).squaredNorm());
+    lo = lo.cwiseMin(sphere_pos_[s]);
+    hi = hi.cwiseMax(sphere_pos_[s]);
+  }
+  if (worst > limit2) return true;
+  // A moving wall: its points near the spheres moved at most |dx| + angle * (distance from
+  // its origin to the far corner of the spheres' bounding box).
+  for (std::size_t w = 0; w < walls_.size(); ++w) {
+    if (walls_[w].motion.empty()) continue;
+    const Pose now = wall_pose(static_cast<int>(w));
+    const Pose& then = build_wall_pose_[w];
+    const double angle = now.orientation.angularDistance(then.orientation);
+    const Vec3 c = 0.5 * (lo + hi);
+    const double reach = (c - now.position).norm() + 0.5 * (hi - lo).norm();
+    const double moved = (now.position - then.position).norm() + angle * reach;
+    if (moved * moved > limit2) return true;
+  }
+  return false;
+}
+
+RawContact World::wall_contact(std::size_t s, std::size_t w, const SurfacePoint& sp,
+                               std::uint32_t slot) const {
+  const double r = sphere_radius_[s];
+  const WallFrame& f = wall_frames_[w];
+  const Vec3 local = f.rotation.transpose() * (sphere_pos_[s] - f.position);
+  Vec3 n_local;
+  const Vec3 diff = sp.point - local;
+  const double len = diff.norm();
+  if (len > 1e-14 * r) {
+    n_local = sp.distance >= 0 ? Vec3(diff / len) : Vec3(-diff / len);
+  } else {
+    n_local = Vec3(0, 0, -1);  // centre exactly on a plane-like surface: push along +z
+  }
+  const std::size_t b = static_cast<std::size_t>(sphere_body_[s]);
+  RawContact c;
+  c.key = {static_cast<std::uint32_t>(b), static_cast<std::uint32_t>(s - sphere_begin_[b]),
+           static_cast<std::uint32_t>(w) | ContactKey::kWallBit, slot};
+  c.normal = f.rotation * n_local;
+  c.overlap = r - sp.distance;
+  c.point = sphere_pos_[s] + (r - 0.5 * c.overlap) * c.normal;
+  c.radius_a = r;
+  c.radius_b = 0.0;
+  return c;
+}
+
+void World::narrowphase() {
+  raw_.clear();
+  std::vector<SurfacePoint> mesh_points;
+  for (const Candidate& cd : candidates_) {
+    if (!cd.key.is_wall()) {
+      const std::size_t sa = cd.sphere_a, sb = cd.other;
+      const Vec3 d = sphere_pos_[sb] - sphere_pos_[sa];
+      const double ra = sphere_radius_[sa], rb = sphere_radius_[sb];
+      const double rs = ra + rb;
+      const double dist2 = d.squaredNorm();
+      if (dist2 >= rs * rs) continue;
+      const double dist = std::sqrt(dist2);
+      if (dist == 0.0) continue;  // coincident centres: no defined normal
+      RawContact c;
+      c.key = cd.key;
+      c.normal = d / dist;
+      c.overlap = rs - dist;
+      c.point = sphere_pos_[sa] + (ra - 0.5 * c.overlap) * c.normal;
+      c.radius_a = ra;
+      c.radius_b = rb;
+      raw_.push_back(c);
+      continue;
+    }
+    const std::size_t s = cd.sphere_a, w = cd.other;
+    const WallDef& def = walls_[w];
+    const WallFrame& f = wall_frames_[w];
+    const double r = sphere_radius_[s];
+    const Vec3 local = f.rotation.transpose() * (sphere_pos_[s] - f.position);
+    if (def.kind == WallKind::mesh) {
+      mesh_surface_points(def, candidate_tris_.data() + cd.tri_begin,
+                          static_cast<std::size_t>(cd.tri_count), local, r, mesh_points);
+      for (std::size_t k = 0; k < mesh_points.size(); ++k) {
+        raw_.push_back(wall_contact(s, w, mesh_points[k], static_cast<std::uint32_t>(k)));
+      }
+      continue;
+    }
+    SurfacePoint sp;
+    switch (def.kind) {
+      case WallKind::plane:
+        sp = closest_on_plane(local);
+        break;
+      case WallKind::box:
+        sp = closest_on_box(def.half_extents, local);
+        break;
+      case WallKind::cylinder:
+        sp = closest_on_cylinder(def.radius, def.height, local);
+        break;
+      case WallKind::mesh:
+        break;
+    }
+    if (sp.distance < r) raw_.push_back(wall_contact(s, w, sp, 0));
+  }
+}
+
+void World::compute_forces() {
+  const std::ptrdiff_t nb = static_cast<std::ptrdiff_t>(x_.size());
+  for (std::ptrdiff_t i = 0; i < nb; ++i) {
+    const std::size_t b = static_cast<std::size_t>(i);
+    f_[b] = is_free(b) ? Vec3(mass_[b] * config_.gravity) : Vec3::Zero();
+    t_[b].setZero();
+  }
+  update_wall_frames();
+  if (candidates_stale()) rebuild_candidates();
+  narrowphase();
+
+  // 3. merge with the previous step's contacts (both sorted by key)
+  const std::size_t nc = raw_.size();
+  next_hist_.resize(nc);
+  ended_keys_.clear();
+  ended_hist_.clear();
+  {
+    std::size_t j = 0;
+    for (std::size_t i = 0; i < nc; ++i) {
+      while (j < active_keys_.size() && active_keys_[j] < raw_[i].key) {
+        ended_keys_.push_back(active_keys_[j]);
+        ended_hist_.push_back(active_hist_[j]);
+        ++j;
+      }
+      if (j < active_keys_.size() && active_keys_[j] == raw_[i].key) {
+        next_hist_[i] = active_hist_[j++];
+      } else {
+        next_hist_[i] = law::ContactHistory{};
+      }
+    }
+    for (; j < active_keys_.size(); ++j) {
+      ended_keys_.push_back(active_keys_[j]);
+      ended_hist_.push_back(active_hist_[j]);
+    }
+  }
+
+  // 4. the laws, each contact on its own
+  results_.resize(nc);
+  const std::ptrdiff_t ncs = static_cast<std::ptrdiff_t>(nc);
+#ifdef SEEDSIM_OPENMP
+#pragma omp parallel for schedule(static) num_threads(threads_) if (threads_ > 1 && nc > 256)
+#endif
+  for (std::ptrdiff_t i = 0; i < ncs; ++i) {
+    const RawContact& c = raw_[static_cast<std::size_t>(i)];
+    const std::size_t a = c.key.body_a;
+    const bool wall = c.key.is_wall();
+    const std::size_t b = wall ? 0 : c.key.body_b;
+    const int type_b = wall ? walls_[c.key.wall()].type : type_[b];
+    const law::PairLaw& law = laws_[pair_index(type_[a], type_b)];
+    law::ContactGeometry g;
+    g.overlap = c.overlap;
+    g.normal = c.normal;
+    const Vec3 va = v_[a] + w_[a].cross(c.point - x_[a]);
+    g.velocity = va - point_velocity_b(c.key, c.point);
+    g.omega_i = w_[a];
+    g.arm_i = (c.point - x_[a]).norm();
+    const bool b_infinite = wall || !is_free(b);
+    const double mass_b = b_infinite ? std::numeric_limits<double>::infinity() : mass_[b];
+    const double mass_a = is_free(a) ? mass_[a] : std::numeric_limits<double>::infinity();
+    g.mass_eff = law::effective_mass(mass_a, mass_b);
+    g.radius_eff = law::effective_radius(c.radius_a, c.radius_b);
+    g.rolling_inertia_i = is_free(a) ? inertia_[a].mean() + mass_[a] * g.arm_i * g.arm_i : 0.0;
+    if (!wall) {
+      g.omega_j = w_[b];
+      g.arm_j = (c.point - x_[b]).norm();
+      g.rolling_inertia_j = is_free(b) ? inertia_[b].mean() + mass_[b] * g.arm_j * g.arm_j : 0.0;
+    }
+    g.j_is_wall = wall;
+    g.dt = config_.dt;
+    law::ContactHistory& h = next_hist_[static_cast<std::size_t>(i)];
+    results_[static_cast<std::size_t>(i)] = law::evaluate_contact(law, g, h);
+    h.last_point = c.point;
+  }
+
+  // 5. accumulation in key order
+  records_.clear();
+  double stored_n = 0.0, stored_t = 0.0, stored_r = 0.0;
+  for (std::size_t i = 0; i < nc; ++i) {
+    const RawContact& c = raw_[i];
+    const law::ContactResult& r = results_[i];
+    const std::size_t a = c.key.body_a;
+    const bool wall = c.key.is_wall();
+    f_[a] += r.force;
+    t_[a] += (c.point - x_[a]).cross(r.force) + r.torque_i;
+    if (!wall) {
+      const std::size_t b = c.key.body_b;
+      f_[b] -= r.force;
+      t_[b] += (c.point - x_[b]).cross(-r.force) + r.torque_j;
+    }
+    tally_.normal_damping += r.energy.normal_damping;
+    tally_.tangential_damping += r.energy.tangential_damping;
+    tally_.sliding += r.energy.sliding;
+    tally_.rolling += r.energy.rolling;
+    tally_.hysteresis += r.energy.hysteresis;
+    tally_.numerical += r.energy.numerical;
+    stored_n += r.stored_normal;
+    stored_t += r.stored_tangential;
+    stored_r += r.stored_rolling;
+    // Work by walls and prescribed bodies: the power they deliver is (force on the other
+    // body) . (their material velocity at the contact); here with half-step velocities.
+    const bool b_infinite = wall || !is_free(c.key.body_b);
+    if (b_infinite) {
+      tally_.boundary_work += r.force.dot(point_velocity_b(c.key, c.point)) * config_.dt;
+    }
+    if (!is_free(a)) {
+      const Vec3 va = v_[a] + w_[a].cross(c.point - x_[a]);
+      tally_.boundary_work -= r.force.dot(va) * config_.dt;
+    }
+    if (config_.record_contacts) {
+      ContactRecord rec;
+      rec.key = c.key;
+      rec.point = c.point;
+      rec.normal = c.normal;
+      rec.overlap = c.overlap;
+      rec.force = r.force;
+      rec.normal_force = r.normal_force;
+      rec.branch = r.branch;
+      rec.sliding = r.sliding;
+      records_.push_back(rec);
+    }
+  }
+  contact_count_ = nc;
+  tally_.stored_normal = stored_n;
+  tally_.stored_tangential = stored_t;
+  tally_.stored_rolling = stored_r;
+
+  // Contacts of the last step not in contact now have ended: close their books (key order).
+  for (std::size_t k = 0; k < ended_keys_.size(); ++k) {
+    const ContactKey& key = ended_keys_[k];
+    const law::ContactHistory& h = ended_hist_[k];
+    const int tb = key.is_wall() ? walls_[key.wall()].type : type_[key.body_b];
+    // The step that ended it moved the bodies by their current (half-step) velocities.
+    law::ContactGeometry last;
+    const Vec3 va = v_[key.body_a] + w_[key.body_a].cross(h.last_point - x_[key.body_a]);
+    last.velocity = va - point_velocity_b(key, h.last_point);
+    last.omega_i = w_[key.body_a];
+    if (!key.is_wall()) last.omega_j = w_[key.body_b];
+    last.dt = config_.dt;
+    const law::EnergyStep e =
+        law::finish_contact(laws_[pair_index(type_[key.body_a], tb)], h, &last);
+    tally_.hysteresis += e.hysteresis;
+    tally_.sliding += e.sliding;
+    tally_.rolling += e.rolling;
+    tally_.numerical += e.numerical;
+  }
+  active_keys_.resize(nc);
+  for (std::size_t i = 0; i < nc; ++i) active_keys_[i] = raw_[i].key;
+  active_hist_.swap(next_hist_);
+}
+
+}  // namespace seedsim

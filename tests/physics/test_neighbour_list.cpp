@@ -1,0 +1,101 @@
+// The skin (neighbour-list) path against the per-step Bullet path, and thread-count
+// independence: the same contacts and forces step for step, so the same state bit for bit.
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "fixtures.h"
+
+namespace seedsim::test {
+namespace {
+
+/// Spheres and 6-sphere clumps falling into a box with a mesh ramp and a lifting cylinder.
+std::unique_ptr<World> mixed_world(double skin, int threads) {
+  WorldConfig cfg;
+  cfg.dt = 1e-5;
+  cfg.skin = skin;
+  cfg.threads = threads;
+  auto w = std::make_unique<World>(cfg);
+  const int soil = w->add_type("soil", material(1e7, 0.3, 2600));
+  const int seed = w->add_type("seed", material(2e7, 0.3, 1400));
+  const int wall = w->add_type("wall", material(1e8, 0.3, 7800));
+  law::Interaction p;
+  p.restitution = 0.5;
+  p.static_friction = 0.5;
+  p.rolling_friction = 0.05;
+  p.rolling = law::RollingModel::constant_torque;
+  law::Interaction e = p;
+  e.normal = law::NormalModel::eepa;
+  e.plasticity_ratio = 0.4;
+  e.surface_energy = 1.0;
+  e.tensile_exponent = 3.0;
+  e.rolling = law::RollingModel::epsd;
+  w->set_interaction(soil, soil, p);
+  w->set_interaction(seed, seed, p);
+  w->set_interaction(soil, seed, e);
+  w->set_interaction(soil, wall, p);
+  w->set_interaction(seed, wall, p);
+  w->add_wall(make_plane("floor", wall, Vec3::Zero(), Vec3::UnitZ()));
+  w->add_wall(make_rectangle_mesh("ramp", wall, Vec3(0.01, 0.01, 0.002),
+                                  Vec3(0.3, 0.1, 1).normalized(), 0.006));
+  WallDef tube = make_cylinder("tube", wall, Vec3(0.01, 0.01, 0), 0.011, 0.03);
+  tube.motion.segments.push_back({0.005, 1.0, Vec3(0, 0, 0.05), Vec3::Zero(), Vec3::Zero()});
+  w->add_wall(tube);
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> u(-1, 1);
+  for (int i = 0; i < 150; ++i) {
+    const Vec3 x(0.01 + 0.007 * u(rng), 0.01 + 0.007 * u(rng),
+                 0.004 + 0.003 * (i / 30) + 0.0005 * u(rng));
+    if (i % 5 == 0) {
+      BodyDef c;
+      const double r = 0.7e-3;
+      for (int k = 0; k < 6; ++k)
+        c.spheres.push_back({Vec3((k % 3 - 1) * r, (k / 3 - 0.5) * r, 0), r});
+      c.mass = 6 * 1400 * 4.0 / 3.0 * M_PI * r * r * r;
+      c.inertia =
+          Eigen::Vector3d(c.mass * r * r, 1.5 * c.mass * r * r, 2 * c.mass * r * r).asDiagonal();
+      c.type = seed;
+      c.position = x;
+      c.orientation = Quat(Eigen::AngleAxisd(u(rng) * 3, Vec3(u(rng), u(rng), 1).normalized()));
+      w->add_body(c);
+    } else {
+      w->add_body(sphere_body(0.5e-3 + 0.2e-3 * std::abs(u(rng)), 2600, soil, x));
+    }
+  }
+  w->initialize();
+  return w;
+}
+
+TEST(NeighbourList, SameContactsAndStateAsThePerStepPath) {
+  auto per_step = mixed_world(0.0, 1);
+  auto skin = mixed_world(0.4, 1);
+  std::size_t max_contacts = 0;
+  for (int k = 0; k < 4000; ++k) {
+    per_step->step();
+    skin->step();
+    ASSERT_EQ(per_step->contact_count(), skin->contact_count()) << "step " << k;
+    max_contacts = std::max(max_contacts, skin->contact_count());
+    if (k % 200 == 199) {
+      ASSERT_EQ(per_step->state_hash(), skin->state_hash()) << "step " << k;
+    }
+  }
+  EXPECT_EQ(per_step->energy().balance(), skin->energy().balance());
+  std::printf(
+      "4000 steps: up to %zu contacts; per-step path asked Bullet %lld times, skin path %lld\n",
+      max_contacts, static_cast<long long>(per_step->candidate_rebuilds()),
+      static_cast<long long>(skin->candidate_rebuilds()));
+  EXPECT_GT(max_contacts, 150u);
+  // A violent start (overlapping spawn): the list is still reused for about half the steps.
+  EXPECT_LT(skin->candidate_rebuilds(), per_step->candidate_rebuilds() * 3 / 5);
+}
+
+TEST(NeighbourList, ResultsDoNotDependOnTheThreadCount) {
+  auto one = mixed_world(0.4, 1);
+  auto two = mixed_world(0.4, 2);
+  one->run(3000);
+  two->run(3000);
+  EXPECT_EQ(one->state_hash(), two->state_hash());
+}
+
+}  // namespace
+}  // namespace seedsim::test
