@@ -32,6 +32,7 @@ struct DropSpec {
 struct DropSample {
   double time = 0;    ///< since release (unit: s)
   double x = 0;       ///< centre of mass, horizontal along the seed's initial long axis (unit: m)
+  double y = 0;       ///< centre of mass, horizontal across it (unit: m)
   double z = 0;       ///< centre of mass above the soil surface (unit: m)
   double z_low = 0;   ///< lowest point above the soil surface (unit: m)
   double energy = 0;  ///< kinetic + potential + stored of the whole world (unit: J)
