@@ -1,12 +1,12 @@
 // Clump file: TOML, chosen over JSON because toml++ keeps the source line of every value, so a
 // bad value is reported at its line, and because the file can carry comments saying what each
 // figure means. The format is documented in shapes/README.md.
+#include <toml++/toml.h>
 #include <Eigen/Geometry>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <sstream>
-#include <toml++/toml.h>
 
 #include "common/error.h"
 #include "shapes/clump.h"
@@ -18,7 +18,9 @@ namespace {
 constexpr const char* kFormat = "seedsim-clump";
 constexpr long long kVersion = 1;
 
-std::size_t line_of(const toml::node& n) { return n.source().begin.line; }
+std::size_t line_of(const toml::node& n) {
+  return n.source().begin.line;
+}
 
 class Reader {
  public:
@@ -108,8 +110,8 @@ Clump read_clump_file(const std::filesystem::path& path) {
   {
     const toml::node* f = root.get("format");
     if (f == nullptr || f->value<std::string>() != std::string(kFormat)) {
-      r.fail(f ? line_of(*f) : 1, std::string("not a clump file: expected format = \"") +
-                                      kFormat + "\"");
+      r.fail(f ? line_of(*f) : 1,
+             std::string("not a clump file: expected format = \"") + kFormat + "\"");
     }
     const toml::node* v = root.get("version");
     if (v == nullptr || v->value<long long>() != kVersion) {
@@ -144,8 +146,9 @@ Clump read_clump_file(const std::filesystem::path& path) {
     const Eigen::Matrix3d& q = c.rotation_mesh_to_body;
     if ((q * q.transpose() - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff() > 1e-6 ||
         q.determinant() < 0) {
-      r.fail(line_of(*n), "'body.rotation_mesh_to_body' is not a proper rotation "
-                          "(orthonormal rows, determinant +1, to 1e-6)");
+      r.fail(line_of(*n),
+             "'body.rotation_mesh_to_body' is not a proper rotation "
+             "(orthonormal rows, determinant +1, to 1e-6)");
     }
   }
   const toml::node* sn = root.get("spheres");
@@ -158,8 +161,8 @@ Clump read_clump_file(const std::filesystem::path& path) {
     const toml::table* t = (*spheres)[i].as_table();
     const std::string where = "spheres[" + std::to_string(i) + "].";
     if (t == nullptr) r.fail(line_of((*spheres)[i]), "'" + where + "' must be a table");
-    c.spheres.push_back({r.vector3(*t, "center", where, false), r.number(*t, "radius", where,
-                                                                          true)});
+    c.spheres.push_back(
+        {r.vector3(*t, "center", where, false), r.number(*t, "radius", where, true)});
   }
   if (const toml::node* fn = root.get("fidelity"); fn != nullptr && fn->is_table()) {
     const toml::table& f = *fn->as_table();
@@ -174,8 +177,7 @@ Clump read_clump_file(const std::filesystem::path& path) {
     fi.mesh_bbox = r.vector3(f, "mesh_bbox", "fidelity.", false, false);
     fi.union_bbox = r.vector3(f, "union_bbox", "fidelity.", false, false);
     fi.mesh_principal_moments = r.vector3(f, "mesh_principal_moments", "fidelity.", false, false);
-    fi.union_principal_moments =
-        r.vector3(f, "union_principal_moments", "fidelity.", false, false);
+    fi.union_principal_moments = r.vector3(f, "union_principal_moments", "fidelity.", false, false);
     fi.surface_samples = static_cast<int>(r.number_or(f, "surface_samples", 0));
     fi.voxel_size = r.number_or(f, "voxel_size", 0);
   }

@@ -11,10 +11,14 @@ namespace seedsim::shapes {
 
 std::string to_string(ClumpMethod method) {
   switch (method) {
-    case ClumpMethod::optimized: return "optimized";
-    case ClumpMethod::edt_greedy: return "edt_greedy";
-    case ClumpMethod::favier: return "favier";
-    case ClumpMethod::ferellec_mcdowell: return "ferellec_mcdowell";
+    case ClumpMethod::optimized:
+      return "optimized";
+    case ClumpMethod::edt_greedy:
+      return "edt_greedy";
+    case ClumpMethod::favier:
+      return "favier";
+    case ClumpMethod::ferellec_mcdowell:
+      return "ferellec_mcdowell";
   }
   return "?";
 }
@@ -43,7 +47,9 @@ struct Rng {
   double uniform() { return static_cast<double>(next() >> 11) * 0x1.0p-53; }
 };
 
-Eigen::Vector3d extent_of(const TriMesh& m) { return m.bbox_max() - m.bbox_min(); }
+Eigen::Vector3d extent_of(const TriMesh& m) {
+  return m.bbox_max() - m.bbox_min();
+}
 
 }  // namespace
 
@@ -65,10 +71,9 @@ std::vector<SurfaceSample> sample_surface(const TriMesh& mesh, int count, std::u
   for (int i = 0; i < count; ++i) {
     // Stratified in area: sample i falls in the i-th equal slice of the total area.
     const double u = (i + rng.uniform()) / count * total;
-    const auto f = static_cast<std::size_t>(
-        std::min<std::ptrdiff_t>(std::lower_bound(cumulative.begin(), cumulative.end(), u) -
-                                     cumulative.begin(),
-                                 static_cast<std::ptrdiff_t>(cumulative.size()) - 1));
+    const auto f = static_cast<std::size_t>(std::min<std::ptrdiff_t>(
+        std::lower_bound(cumulative.begin(), cumulative.end(), u) - cumulative.begin(),
+        static_cast<std::ptrdiff_t>(cumulative.size()) - 1));
     const auto& t = mesh.triangles[f];
     double a = rng.uniform(), b = rng.uniform();
     if (a + b > 1) {
@@ -162,8 +167,8 @@ std::vector<ClumpSphere> fit_edt_greedy(const MeshQuery& q, const FitOptions& o)
   }
   std::vector<double> current = depth;  // distance to the remaining region's boundary
   for (int s = 0; s < o.spheres; ++s) {
-    const auto best = static_cast<std::size_t>(
-        std::max_element(current.begin(), current.end()) - current.begin());
+    const auto best = static_cast<std::size_t>(std::max_element(current.begin(), current.end()) -
+                                               current.begin());
     if (!(current[best] > 0)) break;  // region exhausted
     const ClumpSphere sphere{centres[best], current[best]};
     spheres.push_back(sphere);
@@ -508,7 +513,8 @@ std::vector<ClumpSphere> select_inscribed(const MeshQuery& q,
         if (used[c]) continue;
         double t = 0;
         const float* g = &gap2[c * ns];
-        for (std::size_t k = 0; k < ns && t < best; ++k) t += static_cast<double>(std::min(without[k], g[k]));
+        for (std::size_t k = 0; k < ns && t < best; ++k)
+          t += static_cast<double>(std::min(without[k], g[k]));
         if (t < best * (1 - 1e-9)) {
           best = t;
           pick = c;
@@ -544,8 +550,8 @@ std::vector<ClumpSphere> fit_optimized(const MeshQuery& q,
         static_cast<std::size_t>(std::min_element(rise.begin(), rise.end()) - rise.begin());
     trial.erase(trial.begin() + static_cast<std::ptrdiff_t>(weakest));
     const std::size_t k = opt.worst_sample(trial);
-    trial.push_back(grow_tangent_sphere(q, samples[k].point, samples[k].normal, scale,
-                                        1e-4 * scale));
+    trial.push_back(
+        grow_tangent_sphere(q, samples[k].point, samples[k].normal, scale, 1e-4 * scale));
     const double c = opt.run(trial);
     if (c < best_cost * (1 - 1e-4)) {
       best = std::move(trial);
@@ -562,8 +568,10 @@ std::vector<ClumpSphere> fit_optimized(const MeshQuery& q,
 std::vector<ClumpSphere> fit_spheres(const MeshQuery& query, const FitOptions& options) {
   if (options.spheres < 1) throw std::invalid_argument("a clump needs at least one sphere");
   switch (options.method) {
-    case ClumpMethod::edt_greedy: return fit_edt_greedy(query, options);
-    case ClumpMethod::favier: return fit_favier(query, options);
+    case ClumpMethod::edt_greedy:
+      return fit_edt_greedy(query, options);
+    case ClumpMethod::favier:
+      return fit_favier(query, options);
     case ClumpMethod::ferellec_mcdowell: {
       const auto samples = sample_surface(query.mesh(), options.fit_samples, options.seed);
       return fit_ferellec_mcdowell(query, samples, options);
@@ -599,7 +607,8 @@ Fidelity evaluate_fidelity(const MeshQuery& query, const std::vector<ClumpSphere
   f.voxel_size = h;
   const Grid g = grid_over(lo, hi, h);
   std::vector<unsigned char> mark(static_cast<std::size_t>(g.nx) * static_cast<std::size_t>(g.ny) *
-                                  static_cast<std::size_t>(g.nz), 0);
+                                      static_cast<std::size_t>(g.nz),
+                                  0);
   for (const auto& s : spheres) {
     const Eigen::Vector3d rel = (s.center - g.origin) / h;
     const double rr = s.radius / h;
@@ -620,7 +629,8 @@ Fidelity evaluate_fidelity(const MeshQuery& query, const std::vector<ClumpSphere
         const int k0 = std::max(0, static_cast<int>(std::ceil(rel.z() - rz)));
         const int k1 = std::min(g.nz - 1, static_cast<int>(std::floor(rel.z() + rz)));
         const std::size_t row = (static_cast<std::size_t>(i) * static_cast<std::size_t>(g.ny) +
-                                 static_cast<std::size_t>(j)) * static_cast<std::size_t>(g.nz);
+                                 static_cast<std::size_t>(j)) *
+                                static_cast<std::size_t>(g.nz);
         for (int k = k0; k <= k1; ++k) mark[row + static_cast<std::size_t>(k)] = 1;
       }
     }
@@ -631,7 +641,8 @@ Fidelity evaluate_fidelity(const MeshQuery& query, const std::vector<ClumpSphere
   for (int i = 0; i < g.nx; ++i) {
     for (int j = 0; j < g.ny; ++j) {
       const std::size_t row = (static_cast<std::size_t>(i) * static_cast<std::size_t>(g.ny) +
-                               static_cast<std::size_t>(j)) * static_cast<std::size_t>(g.nz);
+                               static_cast<std::size_t>(j)) *
+                              static_cast<std::size_t>(g.nz);
       double n_row = 0, sk = 0, skk = 0;
       for (int k = 0; k < g.nz; ++k) {
         if (mark[row + static_cast<std::size_t>(k)] == 0) continue;
@@ -709,9 +720,8 @@ Clump make_clump(const TriMesh& mesh, const ClumpRequest& request) {
   return c;
 }
 
-Clump make_clump_to_target(const TriMesh& mesh, ClumpRequest request,
-                           const FidelityTarget& target, int max_spheres,
-                           std::vector<Fidelity>* tried) {
+Clump make_clump_to_target(const TriMesh& mesh, ClumpRequest request, const FidelityTarget& target,
+                           int max_spheres, std::vector<Fidelity>* tried) {
   Clump last;
   for (int n = 1; n <= max_spheres; ++n) {
     request.fit.spheres = n;

@@ -34,9 +34,9 @@ std::string to_string(ClumpMethod method);
 ClumpMethod parse_clump_method(const std::string& text);
 
 struct FitOptions {
-  int spheres = 20;                         ///< N
+  int spheres = 20;  ///< N
   ClumpMethod method = ClumpMethod::optimized;
-  int fit_samples = 3000;                   ///< mesh-surface points the optimiser fits to
+  int fit_samples = 3000;  ///< mesh-surface points the optimiser fits to
   /// How far a sphere may reach outside the mesh, as a fraction of the mesh's smallest
   /// bounding-box extent (optimized method only; the baselines are inscribed by construction).
   /// Why not 0: spheres strictly inside a surface leave a gap between neighbours on every face,
@@ -44,16 +44,16 @@ struct FitOptions {
   /// a bulge of 4 % of the thickness (0.19 mm on a 4.83 mm seed) lets the bumps above the
   /// surface balance the gaps below it (-2 %). Set 0 for inscribed clumps (README table).
   double protrusion_fraction = 0.04;
-  int edt_voxels = 64;                      ///< voxels along the longest axis (edt_greedy)
-  double edt_overlap = 0.5;                 ///< fraction of each radius left out of the core
-  int max_iterations = 400;                 ///< Levenberg-Marquardt iterations per round
-  int reseed_rounds = 6;                    ///< move-the-least-useful-sphere rounds
-  std::uint64_t seed = 1;                   ///< sampling seed (results are deterministic)
+  int edt_voxels = 64;       ///< voxels along the longest axis (edt_greedy)
+  double edt_overlap = 0.5;  ///< fraction of each radius left out of the core
+  int max_iterations = 400;  ///< Levenberg-Marquardt iterations per round
+  int reseed_rounds = 6;     ///< move-the-least-useful-sphere rounds
+  std::uint64_t seed = 1;    ///< sampling seed (results are deterministic)
 };
 
 struct FidelityOptions {
-  int surface_samples = 20000;              ///< independent of the fitting samples
-  int voxels_along_longest = 200;           ///< union volume and moments grid
+  int surface_samples = 20000;     ///< independent of the fitting samples
+  int voxels_along_longest = 200;  ///< union volume and moments grid
   std::uint64_t seed = 987654321;
 };
 
@@ -93,9 +93,9 @@ struct ClumpRequest {
 Clump make_clump(const TriMesh& mesh, const ClumpRequest& request);
 
 struct FidelityTarget {
-  double max_volume_error = 0.05;        ///< |union - mesh| / mesh
-  double max_mean_deviation = 0.15e-3;   ///< m
-  double max_bbox_error = 0.3e-3;        ///< m, worst axis
+  double max_volume_error = 0.05;       ///< |union - mesh| / mesh
+  double max_mean_deviation = 0.15e-3;  ///< m
+  double max_bbox_error = 0.3e-3;       ///< m, worst axis
   bool met(const Fidelity& f) const {
     return std::abs(f.volume_error) <= max_volume_error &&
            f.mean_surface_deviation <= max_mean_deviation && f.max_bbox_error() <= max_bbox_error;
@@ -104,8 +104,7 @@ struct FidelityTarget {
 
 /// The smallest N in [1, max_spheres] whose clump meets `target`; if none does, the clump with
 /// max_spheres (its fidelity says by how much it misses). `tried` receives each N's fidelity.
-Clump make_clump_to_target(const TriMesh& mesh, ClumpRequest request,
-                           const FidelityTarget& target, int max_spheres,
-                           std::vector<Fidelity>* tried = nullptr);
+Clump make_clump_to_target(const TriMesh& mesh, ClumpRequest request, const FidelityTarget& target,
+                           int max_spheres, std::vector<Fidelity>* tried = nullptr);
 
 }  // namespace seedsim::shapes

@@ -52,8 +52,7 @@ int main(int argc, char** argv) {
       "clump: turn a closed triangle mesh (OBJ, STL, PLY) into a multi-sphere clump.\n"
       "Writes a TOML clump file (spheres in the body frame, mass, principal moments and frame\n"
       "from the mesh, fidelity figures, the mesh's SHA-256) and a three-view PNG."};
-  std::string mesh_path, unit_text, out_path, png_path, name, method_text = "optimized",
-                                                               study;
+  std::string mesh_path, unit_text, out_path, png_path, name, method_text = "optimized", study;
   double mass_g = 0, density = 0;
   int spheres = 20, max_spheres = 64;
   bool repair = false, to_target = false;
@@ -80,8 +79,9 @@ int main(int argc, char** argv) {
                  "allowed sphere reach beyond the mesh, fraction of the smallest extent");
   app.add_option("--fit-samples", fit.fit_samples, "surface points the optimiser fits");
   app.add_option("--check-samples", fid.surface_samples, "surface points for the fidelity");
-  app.add_option("--voxels", fid.voxels_along_longest, "voxels along the longest axis for the "
-                                                       "union volume");
+  app.add_option("--voxels", fid.voxels_along_longest,
+                 "voxels along the longest axis for the "
+                 "union volume");
   app.add_flag("--repair", repair,
                "merge near-duplicate vertices, drop degenerate faces, fix orientation");
   app.add_option("-o,--output", out_path, "clump file (default: <mesh>.clump.toml)");
@@ -112,11 +112,12 @@ int main(int argc, char** argv) {
     req.fit = fit;
     req.fidelity = fid;
     if (!study.empty()) {
-      std::printf("| N | method | union vol. err. %% | mean dev. mm | max dev. mm | bbox err. mm "
-                  "| max protrusion mm | worst abs. moment err. %% |\n|---|---|---|---|---|---|---|---|\n");
+      std::printf(
+          "| N | method | union vol. err. %% | mean dev. mm | max dev. mm | bbox err. mm "
+          "| max protrusion mm | worst abs. moment err. %% |\n|---|---|---|---|---|---|---|---|\n");
       for (int n : parse_list(study)) {
-        for (auto m : {ClumpMethod::favier, ClumpMethod::edt_greedy,
-                       ClumpMethod::ferellec_mcdowell, ClumpMethod::optimized}) {
+        for (auto m : {ClumpMethod::favier, ClumpMethod::edt_greedy, ClumpMethod::ferellec_mcdowell,
+                       ClumpMethod::optimized}) {
           req.fit.spheres = n;
           req.fit.method = m;
           const Clump c = make_clump(read.mesh, req);

@@ -11,8 +11,9 @@
 
 int main(int argc, char** argv) {
   using namespace seedsim::shapes;
-  CLI::App app{"make_meshes: generate the four maize seed meshes (paper Figure 2) and the three\n"
-               "soil particle meshes (Figure 3) as binary STL in millimetres."};
+  CLI::App app{
+      "make_meshes: generate the four maize seed meshes (paper Figure 2) and the three\n"
+      "soil particle meshes (Figure 3) as binary STL in millimetres."};
   std::string dir = "meshes";
   double seed_mass_g = 0.31, soil_density = 2650, soil_diameter_mm = 2.0;
   app.add_option("-o,--output-dir", dir, "directory for the STL files");
@@ -29,12 +30,13 @@ int main(int argc, char** argv) {
       const double v_mm3 = mp.volume;  // mesh in mm
       if (density <= 0) density = mass_g * 1e-3 / (v_mm3 * 1e-9);
       if (mass_g <= 0) mass_g = density * v_mm3 * 1e-9 * 1e3;
-      std::printf("| %s | %.3f x %.3f x %.3f | %.2f | %.4f | %.0f | %zu |\n", name.c_str(),
-                  e.x(), e.y(), e.z(), v_mm3, mass_g, density, m.triangles.size());
+      std::printf("| %s | %.3f x %.3f x %.3f | %.2f | %.4f | %.0f | %zu |\n", name.c_str(), e.x(),
+                  e.y(), e.z(), v_mm3, mass_g, density, m.triangles.size());
       write_stl_binary(std::filesystem::path(dir) / (name + ".stl"), m, "seedsim " + name + " mm");
     };
-    std::printf("| shape | width x height x thickness mm | volume mm^3 | mass g | density "
-                "kg/m^3 | triangles |\n|---|---|---|---|---|---|\n");
+    std::printf(
+        "| shape | width x height x thickness mm | volume mm^3 | mass g | density "
+        "kg/m^3 | triangles |\n|---|---|---|---|---|---|\n");
     for (auto s : all_seed_shapes()) row(to_string(s), make_seed(s), seed_mass_g, 0);
     const double r = 0.5 * soil_diameter_mm;
     const double v = 4.0 / 3.0 * std::numbers::pi * r * r * r;

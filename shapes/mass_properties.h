@@ -17,9 +17,9 @@
 namespace seedsim::shapes {
 
 struct MassProperties {
-  double volume = 0;                          ///< m^3
-  Eigen::Vector3d centroid;                   ///< m, mesh frame (= centre of mass, uniform)
-  Eigen::Matrix3d inertia_unit_density;       ///< m^5, about the centroid, mesh frame
+  double volume = 0;                     ///< m^3
+  Eigen::Vector3d centroid;              ///< m, mesh frame (= centre of mass, uniform)
+  Eigen::Matrix3d inertia_unit_density;  ///< m^5, about the centroid, mesh frame
   /// Principal moments per unit density (m^5), in the order of the body axes below.
   Eigen::Vector3d principal_unit_density;
   /// Rows are the principal axes in mesh coordinates: body = R (mesh - centroid). Among the

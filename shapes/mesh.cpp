@@ -70,8 +70,7 @@ std::uint64_t edge_key(int a, int b) {
 
 std::string where_mm(const Eigen::Vector3d& p) {
   char buf[96];
-  std::snprintf(buf, sizeof buf, "(%.4g, %.4g, %.4g) mm", p.x() * 1e3, p.y() * 1e3,
-                p.z() * 1e3);
+  std::snprintf(buf, sizeof buf, "(%.4g, %.4g, %.4g) mm", p.x() * 1e3, p.y() * 1e3, p.z() * 1e3);
   return buf;
 }
 
@@ -88,9 +87,9 @@ std::string edge_text(const TriMesh& m, int a, int b) {
 }
 
 struct EdgeUse {
-  int a, b;                         // as first seen
-  std::vector<std::size_t> faces;   // faces using the edge
-  int same_direction = 0;           // uses running a->b
+  int a, b;                        // as first seen
+  std::vector<std::size_t> faces;  // faces using the edge
+  int same_direction = 0;          // uses running a->b
 };
 
 std::unordered_map<std::uint64_t, EdgeUse> edge_table(const TriMesh& m) {
@@ -131,8 +130,8 @@ std::vector<MeshProblem> find_mesh_problems(const TriMesh& m, const ValidationOp
   for (std::size_t f = 0; f < m.triangles.size(); ++f) {
     const auto& t = m.triangles[f];
     const double area =
-        0.5 * (m.vertices[t[1]] - m.vertices[t[0]]).cross(m.vertices[t[2]] - m.vertices[t[0]])
-                  .norm();
+        0.5 *
+        (m.vertices[t[1]] - m.vertices[t[0]]).cross(m.vertices[t[2]] - m.vertices[t[0]]).norm();
     if (t[0] == t[1] || t[1] == t[2] || t[0] == t[2] || !(area > min_area)) {
       char buf[64];
       std::snprintf(buf, sizeof buf, " is degenerate (area %.3g mm^2)", area * 1e6);
@@ -148,8 +147,8 @@ std::vector<MeshProblem> find_mesh_problems(const TriMesh& m, const ValidationOp
   for (auto k : keys) {
     const auto& e = edges[k];
     if (e.faces.size() == 1) {
-      problems.push_back({edge_text(m, e.a, e.b) + " is open: only " +
-                          face_text(m, e.faces[0]) + " uses it (the surface has a hole)"});
+      problems.push_back({edge_text(m, e.a, e.b) + " is open: only " + face_text(m, e.faces[0]) +
+                          " uses it (the surface has a hole)"});
     }
   }
   for (auto k : keys) {
@@ -225,8 +224,9 @@ void validate_mesh(const TriMesh& mesh, const std::filesystem::path& source,
   if (problems.size() > shown) {
     msg += "; and " + std::to_string(problems.size() - shown) + " more problems";
   }
-  msg += " (--repair merges duplicate vertices, drops degenerate faces and fixes orientation; "
-         "it does not fill holes)";
+  msg +=
+      " (--repair merges duplicate vertices, drops degenerate faces and fixes orientation; "
+      "it does not fill holes)";
   throw InputError(source, msg);
 }
 
@@ -285,7 +285,8 @@ RepairReport repair_mesh(TriMesh& m, double weld_fraction) {
   auto cell = [&](const Eigen::Vector3d& p, int dx, int dy, int dz) {
     const auto q = [&](double x, int d) {
       return static_cast<std::uint64_t>(static_cast<std::int64_t>(std::floor(x / tol)) + d +
-                                        (1 << 20)) & 0x1fffff;
+                                        (1 << 20)) &
+             0x1fffff;
     };
     return (q(p.x(), dx) << 42) | (q(p.y(), dy) << 21) | q(p.z(), dz);
   };
@@ -324,8 +325,8 @@ RepairReport repair_mesh(TriMesh& m, double weld_fraction) {
   std::vector<std::array<int, 3>> kept;
   for (const auto& t : m.triangles) {
     const double area =
-        0.5 * (m.vertices[t[1]] - m.vertices[t[0]]).cross(m.vertices[t[2]] - m.vertices[t[0]])
-                  .norm();
+        0.5 *
+        (m.vertices[t[1]] - m.vertices[t[0]]).cross(m.vertices[t[2]] - m.vertices[t[0]]).norm();
     if (t[0] == t[1] || t[1] == t[2] || t[0] == t[2] || !(area > 1e-14 * diag * diag)) {
       ++report.removed_degenerate;
       continue;
@@ -418,7 +419,8 @@ void write_stl_binary(const std::filesystem::path& path, const TriMesh& m,
     const Eigen::Vector3d nrm = m.face_normal(f);
     for (int k = 0; k < 3; ++k) data[k] = static_cast<float>(nrm[k]);
     for (int c = 0; c < 3; ++c) {
-      const auto& v = m.vertices[static_cast<std::size_t>(m.triangles[f][static_cast<std::size_t>(c)])];
+      const auto& v =
+          m.vertices[static_cast<std::size_t>(m.triangles[f][static_cast<std::size_t>(c)])];
       for (int k = 0; k < 3; ++k) data[3 + 3 * c + k] = static_cast<float>(v[k]);
     }
     out.write(reinterpret_cast<const char*>(data), sizeof data);

@@ -17,9 +17,9 @@
 namespace seedsim::shapes {
 
 struct TriMesh {
-  std::vector<Eigen::Vector3d> vertices;        ///< m (after reading with a unit)
-  std::vector<std::array<int, 3>> triangles;    ///< indices into vertices, counter-clockwise
-                                                ///< seen from outside (outward normal)
+  std::vector<Eigen::Vector3d> vertices;      ///< m (after reading with a unit)
+  std::vector<std::array<int, 3>> triangles;  ///< indices into vertices, counter-clockwise
+                                              ///< seen from outside (outward normal)
   Eigen::Vector3d bbox_min() const;
   Eigen::Vector3d bbox_max() const;
   double surface_area() const;
@@ -49,10 +49,10 @@ void validate_mesh(const TriMesh& mesh, const std::filesystem::path& source,
                    const ValidationOptions& options = {});
 
 struct RepairReport {
-  std::size_t merged_vertices = 0;      ///< vertices welded into another within tolerance
-  std::size_t removed_degenerate = 0;   ///< zero-area or repeated-index faces removed
-  std::size_t removed_duplicate = 0;    ///< faces listed twice removed
-  std::size_t flipped_faces = 0;        ///< faces reversed for a consistent outward orientation
+  std::size_t merged_vertices = 0;     ///< vertices welded into another within tolerance
+  std::size_t removed_degenerate = 0;  ///< zero-area or repeated-index faces removed
+  std::size_t removed_duplicate = 0;   ///< faces listed twice removed
+  std::size_t flipped_faces = 0;       ///< faces reversed for a consistent outward orientation
   std::string summary() const;
 };
 

@@ -1,9 +1,9 @@
 #include "shapes/mesh_io.h"
 
-#include <algorithm>
-#include <assimp/Importer.hpp>
 #include <assimp/postprocess.h>
 #include <assimp/scene.h>
+#include <algorithm>
+#include <assimp/Importer.hpp>
 #include <cctype>
 #include <functional>
 #include <stdexcept>
@@ -24,7 +24,9 @@ LengthUnit parse_length_unit(const std::string& text) {
   throw std::invalid_argument("unknown length unit '" + text + "' (expected mm or m)");
 }
 
-double metres_per_unit(LengthUnit unit) { return unit == LengthUnit::metre ? 1.0 : 1e-3; }
+double metres_per_unit(LengthUnit unit) {
+  return unit == LengthUnit::metre ? 1.0 : 1e-3;
+}
 
 ReadResult read_mesh(const std::filesystem::path& path, const ReadOptions& options) {
   std::error_code ec;

@@ -22,7 +22,7 @@ struct ReadOptions {
 };
 
 struct ReadResult {
-  TriMesh mesh;                 ///< in metres, validated
+  TriMesh mesh;  ///< in metres, validated
   std::size_t welded_identical = 0;
   std::optional<RepairReport> repair;
 };

@@ -85,13 +85,20 @@ MeshQuery::MeshQuery(const TriMesh& mesh) : mesh_(mesh) {
     // Angle-weighted vertex pseudo-normal (Baerentzen & Aanaes 2005, eq. 3).
     const std::array<const Eigen::Vector3d*, 3> v = {&a, &b, &c};
     for (int k = 0; k < 3; ++k) {
-      const Eigen::Vector3d e1 = (*v[static_cast<std::size_t>((k + 1) % 3)] - *v[static_cast<std::size_t>(k)]).normalized();
-      const Eigen::Vector3d e2 = (*v[static_cast<std::size_t>((k + 2) % 3)] - *v[static_cast<std::size_t>(k)]).normalized();
+      const Eigen::Vector3d e1 =
+          (*v[static_cast<std::size_t>((k + 1) % 3)] - *v[static_cast<std::size_t>(k)])
+              .normalized();
+      const Eigen::Vector3d e2 =
+          (*v[static_cast<std::size_t>((k + 2) % 3)] - *v[static_cast<std::size_t>(k)])
+              .normalized();
       const double angle = std::acos(std::clamp(e1.dot(e2), -1.0, 1.0));
-      vertex_normals_[static_cast<std::size_t>(t[static_cast<std::size_t>(k)])] += angle * face_normals_[f];
+      vertex_normals_[static_cast<std::size_t>(t[static_cast<std::size_t>(k)])] +=
+          angle * face_normals_[f];
       // try_emplace with an explicit zero: Eigen's default constructor leaves values unset.
-      edge_sum.try_emplace(key(t[static_cast<std::size_t>(k)], t[static_cast<std::size_t>((k + 1) % 3)]),
-                           Eigen::Vector3d::Zero())
+      edge_sum
+          .try_emplace(
+              key(t[static_cast<std::size_t>(k)], t[static_cast<std::size_t>((k + 1) % 3)]),
+              Eigen::Vector3d::Zero())
           .first->second += face_normals_[f];
     }
   }
@@ -158,22 +165,36 @@ MeshQuery::Closest MeshQuery::closest(const Eigen::Vector3d& p) const {
         const auto f = static_cast<std::size_t>(order_[static_cast<std::size_t>(i)]);
         const auto& t = mesh_.triangles[f];
         Feature feature;
-        const Eigen::Vector3d q = closest_on_triangle(
-            p, mesh_.vertices[static_cast<std::size_t>(t[0])],
-            mesh_.vertices[static_cast<std::size_t>(t[1])],
-            mesh_.vertices[static_cast<std::size_t>(t[2])], feature);
+        const Eigen::Vector3d q =
+            closest_on_triangle(p, mesh_.vertices[static_cast<std::size_t>(t[0])],
+                                mesh_.vertices[static_cast<std::size_t>(t[1])],
+                                mesh_.vertices[static_cast<std::size_t>(t[2])], feature);
         const double d2 = (q - p).squaredNorm();
         if (d2 < best2) {
           best2 = d2;
           best_point = q;
           switch (feature) {
-            case Feature::face: best_normal = face_normals_[f]; break;
-            case Feature::edge0: best_normal = edge_normals_[f][0]; break;
-            case Feature::edge1: best_normal = edge_normals_[f][1]; break;
-            case Feature::edge2: best_normal = edge_normals_[f][2]; break;
-            case Feature::vertex0: best_normal = vertex_normals_[static_cast<std::size_t>(t[0])]; break;
-            case Feature::vertex1: best_normal = vertex_normals_[static_cast<std::size_t>(t[1])]; break;
-            case Feature::vertex2: best_normal = vertex_normals_[static_cast<std::size_t>(t[2])]; break;
+            case Feature::face:
+              best_normal = face_normals_[f];
+              break;
+            case Feature::edge0:
+              best_normal = edge_normals_[f][0];
+              break;
+            case Feature::edge1:
+              best_normal = edge_normals_[f][1];
+              break;
+            case Feature::edge2:
+              best_normal = edge_normals_[f][2];
+              break;
+            case Feature::vertex0:
+              best_normal = vertex_normals_[static_cast<std::size_t>(t[0])];
+              break;
+            case Feature::vertex1:
+              best_normal = vertex_normals_[static_cast<std::size_t>(t[1])];
+              break;
+            case Feature::vertex2:
+              best_normal = vertex_normals_[static_cast<std::size_t>(t[2])];
+              break;
           }
         }
       }

@@ -38,13 +38,16 @@ TriMesh lat_long(const std::function<Eigen::Vector3d(double, double)>& surface, 
 }
 
 // Signed power, as in Barr's superquadrics (Barr 1981, IEEE CG&A 1(1)): sgn(x) |x|^e.
-double spow(double x, double e) { return std::copysign(std::pow(std::abs(x), e), x); }
+double spow(double x, double e) {
+  return std::copysign(std::pow(std::abs(x), e), x);
+}
 
 double volume_of(const TriMesh& m) {
   double v = 0;
   for (const auto& t : m.triangles) {
     v += m.vertices[static_cast<std::size_t>(t[0])].dot(
-        m.vertices[static_cast<std::size_t>(t[1])].cross(m.vertices[static_cast<std::size_t>(t[2])]));
+        m.vertices[static_cast<std::size_t>(t[1])].cross(
+            m.vertices[static_cast<std::size_t>(t[2])]));
   }
   return v / 6;
 }
@@ -130,10 +133,14 @@ TriMesh make_cylinder(double radius, double length, int segments) {
 
 std::string to_string(SeedShape shape) {
   switch (shape) {
-    case SeedShape::horse_tooth: return "horse_tooth";
-    case SeedShape::truncated_pyramid: return "truncated_pyramid";
-    case SeedShape::ellipsoid_cone: return "ellipsoid_cone";
-    case SeedShape::spheroid: return "spheroid";
+    case SeedShape::horse_tooth:
+      return "horse_tooth";
+    case SeedShape::truncated_pyramid:
+      return "truncated_pyramid";
+    case SeedShape::ellipsoid_cone:
+      return "ellipsoid_cone";
+    case SeedShape::spheroid:
+      return "spheroid";
   }
   return "?";
 }
@@ -166,7 +173,8 @@ TriMesh make_seed(SeedShape shape, const SeedSize& size, int rings, int segments
           [&](double eta, double omega) {
             const double e = eta >= 0 ? 1.0 : 2.0;
             const double rho = spow(std::cos(eta), e);
-            const double y = eta >= 0 ? crown * spow(std::sin(eta), e) : tip * spow(std::sin(eta), e);
+            const double y =
+                eta >= 0 ? crown * spow(std::sin(eta), e) : tip * spow(std::sin(eta), e);
             return Eigen::Vector3d(rho * std::cos(omega), y, rho * std::sin(omega));
           },
           rings, segments);

@@ -39,8 +39,7 @@ struct SeedSize {
 
 /// The seed shape, scaled so its bounding box is exactly width x height x thickness.
 /// Resolution: `rings` latitude bands and `segments` around for the curved shapes.
-TriMesh make_seed(SeedShape shape, const SeedSize& size = {}, int rings = 96,
-                  int segments = 128);
+TriMesh make_seed(SeedShape shape, const SeedSize& size = {}, int rings = 96, int segments = 128);
 
 /// Scales each axis so the bounding box is exactly `size`, centred on the origin.
 void fit_to_box(TriMesh& mesh, const Eigen::Vector3d& size);

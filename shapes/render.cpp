@@ -46,9 +46,11 @@ void render_clump_png(const std::filesystem::path& png, const TriMesh& mesh, con
     const auto& t = mesh.triangles[f];
     for (int k = 0; k < 3; ++k) {
       const int a = t[static_cast<std::size_t>(k)], b = t[static_cast<std::size_t>((k + 1) % 3)];
-      const std::uint64_t key = (static_cast<std::uint64_t>(static_cast<std::uint32_t>(std::min(a, b))) << 32) |
-                                static_cast<std::uint32_t>(std::max(a, b));
-      auto [it, inserted] = edge_faces.try_emplace(key, std::array<int, 2>{static_cast<int>(f), -1});
+      const std::uint64_t key =
+          (static_cast<std::uint64_t>(static_cast<std::uint32_t>(std::min(a, b))) << 32) |
+          static_cast<std::uint32_t>(std::max(a, b));
+      auto [it, inserted] =
+          edge_faces.try_emplace(key, std::array<int, 2>{static_cast<int>(f), -1});
       if (!inserted) it->second[1] = static_cast<int>(f);
     }
   }
@@ -127,8 +129,8 @@ void render_clump_png(const std::filesystem::path& png, const TriMesh& mesh, con
   std::snprintf(line2, sizeof line2,
                 "union volume %+.2f %%, surface deviation mean %.3f mm max %.3f mm, bbox error "
                 "%.3f mm, max protrusion %.3f mm",
-                100 * f.volume_error, f.mean_surface_deviation * 1e3,
-                f.max_surface_deviation * 1e3, f.max_bbox_error() * 1e3, f.max_protrusion * 1e3);
+                100 * f.volume_error, f.mean_surface_deviation * 1e3, f.max_surface_deviation * 1e3,
+                f.max_bbox_error() * 1e3, f.max_protrusion * 1e3);
   cairo_set_source_rgb(cr, 0, 0, 0);
   cairo_set_font_size(cr, 16);
   cairo_move_to(cr, 10, 26);

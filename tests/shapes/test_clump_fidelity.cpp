@@ -61,8 +61,7 @@ TEST(ShapesClumpFidelity, HorseToothMeetsTheTargetAtTwentySpheres) {
 TEST(ShapesClumpFidelity, OptimisedBeatsTheBaselinesAtTheSameN) {
   const TriMesh m = shipped("horse_tooth");
   const Fidelity ours = fit(m, 20).fidelity;
-  for (auto base : {ClumpMethod::favier, ClumpMethod::edt_greedy,
-                    ClumpMethod::ferellec_mcdowell}) {
+  for (auto base : {ClumpMethod::favier, ClumpMethod::edt_greedy, ClumpMethod::ferellec_mcdowell}) {
     SCOPED_TRACE(to_string(base));
     const Fidelity b = fit(m, 20, base).fidelity;
     EXPECT_LT(ours.mean_surface_deviation, b.mean_surface_deviation);

@@ -19,7 +19,9 @@ Eigen::Vector3d sorted(Eigen::Vector3d v) {
   return v;
 }
 
-double rel(double a, double b) { return std::abs(a - b) / std::abs(b); }
+double rel(double a, double b) {
+  return std::abs(a - b) / std::abs(b);
+}
 
 }  // namespace
 
@@ -89,10 +91,9 @@ TEST(ShapesMassProperties, RotatedAndTranslatedMeshHasTheSamePrincipalMoments) {
   const TriMesh base = make_seed(SeedShape::horse_tooth, {}, 48, 64);
   const MassProperties mp0 = compute_mass_properties(base);
   TriMesh moved = base;
-  const Eigen::Matrix3d rot =
-      (Eigen::AngleAxisd(0.7, Eigen::Vector3d(1, 2, 3).normalized()) *
-       Eigen::AngleAxisd(-1.9, Eigen::Vector3d::UnitZ()))
-          .toRotationMatrix();
+  const Eigen::Matrix3d rot = (Eigen::AngleAxisd(0.7, Eigen::Vector3d(1, 2, 3).normalized()) *
+                               Eigen::AngleAxisd(-1.9, Eigen::Vector3d::UnitZ()))
+                                  .toRotationMatrix();
   const Eigen::Vector3d shift(12.5, -3.0, 40.0);
   moved.transform(rot, shift);
   const MassProperties mp1 = compute_mass_properties(moved);
@@ -102,8 +103,8 @@ TEST(ShapesMassProperties, RotatedAndTranslatedMeshHasTheSamePrincipalMoments) {
   for (int k = 0; k < 3; ++k) EXPECT_LT(rel(s1[k], s0[k]), 1e-8);
   EXPECT_LT((mp1.centroid - (rot * mp0.centroid + shift)).norm(), 1e-9);
   // The inertia tensor is diagonal in the body frame.
-  const Eigen::Matrix3d body = mp1.rotation_mesh_to_body * mp1.inertia_unit_density *
-                               mp1.rotation_mesh_to_body.transpose();
+  const Eigen::Matrix3d body =
+      mp1.rotation_mesh_to_body * mp1.inertia_unit_density * mp1.rotation_mesh_to_body.transpose();
   EXPECT_LT((body - Eigen::Matrix3d(body.diagonal().asDiagonal())).cwiseAbs().maxCoeff(),
             1e-9 * body.diagonal().maxCoeff());
   EXPECT_NEAR(mp1.rotation_mesh_to_body.determinant(), 1.0, 1e-12);
