@@ -142,23 +142,31 @@ double percentile(std::vector<double> v, double q) {
   return i + 1 < v.size() ? v[i] * (1 - f) + v[i + 1] * f : v[i];
 }
 
-/// Walks from `start` in direction `dir` while the profile stays above `toe`, collecting the
-/// points between `toe` and `top`. Columns without pile are skipped (up to a gap of `gap`).
-void collect_flank(const std::vector<double>& h, int start, int dir, double toe, double top,
-                   std::vector<double>& xs, std::vector<double>& hs) {
+/// The outer envelope of one flank: for every level between `toe` and `top` (one per pixel
+/// for an image), walk from index `start` (the apex) in direction `dir` while the surface
+/// still reaches the level, and keep the last abscissa reached. Fitting these points measures
+/// the pile's outer slope and is blind to a dip in the top or a boulder on it; a particle lying
+/// apart on the bed is not reached (empty entries, NaN, are crossed up to `max_gap` of them).
+void collect_flank(const std::vector<double>& xs, const std::vector<double>& h, int start, int dir,
+                   double toe, double top, double level_step, int max_gap,
+                   std::vector<double>& out_x, std::vector<double>& out_h) {
   const int n = static_cast<int>(h.size());
-  int gap = 0;
-  for (int c = start; c >= 0 && c < n; c += dir) {
-    if (std::isnan(h[static_cast<std::size_t>(c)])) {
-      if (++gap > 5) break;
-      continue;
+  for (double level = toe; level <= top; level += level_step) {
+    double best = std::numeric_limits<double>::quiet_NaN();
+    int gap = 0;
+    for (int k = start; k >= 0 && k < n; k += dir) {
+      const double v = h[static_cast<std::size_t>(k)];
+      if (std::isnan(v)) {
+        if (++gap > max_gap) break;
+        continue;
+      }
+      gap = 0;
+      if (v < level) break;
+      best = xs[static_cast<std::size_t>(k)];
     }
-    gap = 0;
-    const double v = h[static_cast<std::size_t>(c)];
-    if (v < toe) break;
-    if (v <= top) {
-      xs.push_back(c);
-      hs.push_back(v);
+    if (!std::isnan(best)) {
+      out_x.push_back(best);
+      out_h.push_back(level);
     }
   }
 }
@@ -277,10 +285,18 @@ ImageAngle measure_image(const GreyImage& image, const ImageFitOptions& o) {
   if (height < 8.0) throw std::invalid_argument("repose image: pile lower than 8 pixels");
   const double toe = out.base_h + o.toe_trim * height;
   const double top = out.apex_h - o.apex_trim * height;
-  std::vector<double> xl, hl, xr, hr;
-  const int ac = static_cast<int>(std::lround(out.apex_col));
-  collect_flank(out.profile, ac, -1, toe, top, xl, hl);
-  collect_flank(out.profile, ac, +1, toe, top, xr, hr);
+  std::vector<double> xl, hl, xr, hr, cols(out.profile.size());
+  std::iota(cols.begin(), cols.end(), 0.0);
+  // Start at the highest column of the profile (the apex column is the middle of a flat top).
+  int peak = -1;
+  for (int c = 0; c < n; ++c) {
+    const double v = smooth[static_cast<std::size_t>(c)];
+    if (std::isnan(v) || v < apex - 1.0 || std::isnan(out.profile[static_cast<std::size_t>(c)]))
+      continue;
+    if (peak < 0 || std::abs(c - out.apex_col) < std::abs(peak - out.apex_col)) peak = c;
+  }
+  collect_flank(cols, out.profile, peak, -1, toe, top, 1.0, 3, xl, hl);
+  collect_flank(cols, out.profile, peak, +1, toe, top, 1.0, 3, xr, hr);
   out.left = fit_line(xl, hl);
   out.right = fit_line(xr, hr);
   if (std::isnan(out.left.angle_deg) || std::isnan(out.right.angle_deg))
@@ -390,7 +406,9 @@ ParticleAngle measure_particles(const std::vector<Particle>& particles,
     if (rr > o.max_radius) continue;
     const auto k = static_cast<std::size_t>(rr / bin);
     const double z = p.x.z() + p.r;
-    const double ang = std::atan2(d.y(), d.x()) + M_PI;  // 0 .. 2 pi
+    // Sectors centred on +x, +y, -x, -y (the flanks of the side views along y and along x).
+    double ang = std::atan2(d.y(), d.x()) + 0.25 * M_PI;
+    if (ang < 0) ang += 2 * M_PI;
     const auto sec = static_cast<std::size_t>(std::min(3.0, std::floor(ang / (0.5 * M_PI)))) + 1;
     for (std::size_t s : {std::size_t{0}, sec})
       if (std::isnan(top[s][k]) || z > top[s][k]) {
@@ -413,40 +431,50 @@ ParticleAngle measure_particles(const std::vector<Particle>& particles,
   if (height <= 2.0 * bin) throw std::invalid_argument("repose particles: pile too low");
   const double toe = out.base_z + o.toe_trim * height;
   const double cut = out.apex_z - o.apex_trim * height;
-  // The straight part: walk out from the axis, keep bins between the cuts, stop at the toe.
-  auto flank = [&](const std::vector<double>& h, const std::vector<double>& r,
-                   std::vector<double>& xs, std::vector<double>& hs) {
+  // Per 90-degree sector (centred on +x, +y, -x, -y), the bins' surface between the cuts, from
+  // the sector's highest bin outwards (a flat or cratered top inside it is left out); the
+  // pile's angle is the mean of the sectors, the overall `fit` pools their points.
+  std::vector<double> all_x, all_h;
+  double lo = 90.0, hi = 0.0, sum = 0.0;
+  int n_ok = 0;
+  for (int sct = 0; sct < 4; ++sct) {
+    std::vector<double> sx, sh;
+    const auto& th = top[static_cast<std::size_t>(sct + 1)];
+    int k0 = 0;  // the sector's highest bin
+    for (int k = 0; k < nb; ++k)
+      if (!std::isnan(th[static_cast<std::size_t>(k)]) &&
+          (std::isnan(th[static_cast<std::size_t>(k0)]) ||
+           th[static_cast<std::size_t>(k)] > th[static_cast<std::size_t>(k0)]))
+        k0 = k;
+    // From the sector's highest bin outwards: every bin between the cuts, up to the toe.
     int gap = 0;
-    for (int k = 0; k < nb; ++k) {
-      const double v = h[static_cast<std::size_t>(k)];
+    for (int k = k0; k < nb; ++k) {
+      const double v = th[static_cast<std::size_t>(k)];
       if (std::isnan(v)) {
-        if (++gap > 2) break;
+        if (++gap > 1) break;
         continue;
       }
       gap = 0;
       if (v < toe) break;
       if (v <= cut) {
-        xs.push_back(r[static_cast<std::size_t>(k)]);
-        hs.push_back(v);
+        sx.push_back(at_r[static_cast<std::size_t>(sct + 1)][static_cast<std::size_t>(k)]);
+        sh.push_back(v);
       }
     }
-  };
-  std::vector<double> xs, hs;
-  flank(top[0], at_r[0], xs, hs);
-  out.fit = fit_line(xs, hs);
-  if (std::isnan(out.fit.angle_deg))
-    throw std::invalid_argument("repose particles: fewer than 3 bins on the straight part");
-  out.angle_deg = out.fit.angle_deg;
-  double lo = 90.0, hi = 0.0;
-  for (int s = 0; s < 4; ++s) {
-    std::vector<double> sx, sh;
-    flank(top[static_cast<std::size_t>(s + 1)], at_r[static_cast<std::size_t>(s + 1)], sx, sh);
-    out.sector_deg[s] = fit_line(sx, sh).angle_deg;
-    if (!std::isnan(out.sector_deg[s])) {
-      lo = std::min(lo, out.sector_deg[s]);
-      hi = std::max(hi, out.sector_deg[s]);
+    out.sector_deg[sct] = fit_line(sx, sh).angle_deg;
+    all_x.insert(all_x.end(), sx.begin(), sx.end());
+    all_h.insert(all_h.end(), sh.begin(), sh.end());
+    if (!std::isnan(out.sector_deg[sct])) {
+      lo = std::min(lo, out.sector_deg[sct]);
+      hi = std::max(hi, out.sector_deg[sct]);
+      sum += out.sector_deg[sct];
+      ++n_ok;
     }
   }
+  out.fit = fit_line(all_x, all_h);
+  if (n_ok == 0)
+    throw std::invalid_argument("repose particles: fewer than 3 levels on the straight part");
+  out.angle_deg = sum / n_ok;
   out.spread_deg = hi >= lo ? 0.5 * (hi - lo) : kNaN;
   return out;
 }
