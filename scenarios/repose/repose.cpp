@@ -103,6 +103,11 @@ int main(int argc, char** argv) {
           out / (k == 1 ? std::string("repose.h5") : "repose_trial" + std::to_string(k) + ".h5");
       lo.frame_interval = s.frame_interval;
       lo.write_contacts = opt.write_contacts;
+      // The pile is measured at the end only: a checkpoint needs no scenario state. A resume
+      // continues the trial whose checkpoint is on disk; earlier trials are run again.
+      lo.checkpoint = out / ("repose_trial" + std::to_string(k) + ".ckpt");
+      lo.checkpoint_every = opt.checkpoint_every;
+      lo.resume = opt.resume && std::filesystem::exists(lo.checkpoint);
       lo.label = "repose trial " + std::to_string(k);
       lo.progress = !opt.quiet;
       scenario::Loop loop(w, lo);
@@ -175,6 +180,9 @@ int main(int argc, char** argv) {
     set.write(out / "recording");
     std::printf("repose_angle_deg %.2f (image), %.2f (particles); %s\n", mi["mean"].get<double>(),
                 mp["mean"].get<double>(), out.c_str());
+  } catch (const scenario::Interrupted& e) {
+    std::fprintf(stderr, "repose: %s\n", e.what());
+    return 130;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "repose: %s\n", e.what());
     return 1;

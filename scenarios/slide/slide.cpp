@@ -38,6 +38,11 @@ int main(int argc, char** argv) {
     lo.h5 = out / "slide.h5";
     lo.frame_interval = s.frame_interval;
     lo.write_contacts = opt.write_contacts;
+    lo.checkpoint = out / "slide.ckpt";
+    lo.checkpoint_every = opt.checkpoint_every;
+    lo.resume = opt.resume;
+    lo.save_state = [&run] { return run.save_state(); };
+    lo.load_state = [&run](const std::string& text) { run.load_state(text); };
     lo.label = "slide";
     lo.progress = !opt.quiet;
     scenario::Loop loop(w, lo);
@@ -69,6 +74,9 @@ int main(int argc, char** argv) {
                 summary["slip_angle_deg"].is_number() ? summary["slip_angle_deg"].get<double>()
                                                       : std::nan(""),
                 std::atan(info.mu_s) * 180 / M_PI, (out / "slide_summary.json").c_str());
+  } catch (const scenario::Interrupted& e) {
+    std::fprintf(stderr, "slide: %s\n", e.what());
+    return 130;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "slide: %s\n", e.what());
     return 1;

@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
+#include <sstream>
 
 #include "clump_body.h"
 #include "common/error.h"
@@ -133,6 +135,51 @@ bool SlideRun::observe(const World& w) {
     waiting = true;
   }
   return waiting && tilt_deg(t) < spec_.max_tilt_deg;
+}
+
+std::string SlideRun::save_state() const {
+  std::ostringstream o;
+  o.precision(17);
+  o << trials_.size() << "\n";
+  for (const TrialResult& t : trials_) {
+    o << t.slipped << ' ' << t.slip_angle_deg << ' ' << t.onset_time_s << ' ' << t.started << ' '
+      << t.local0.x() << ' ' << t.local0.y() << ' ' << t.local0.z() << ' ' << t.run_start << ' '
+      << t.next_sample << ' ' << t.tilt_deg.size();
+    for (std::size_t k = 0; k < t.tilt_deg.size(); ++k)
+      o << ' ' << t.tilt_deg[k] << ' ' << t.travel_mm[k];
+    o << "\n";
+  }
+  return o.str();
+}
+
+void SlideRun::load_state(const std::string& text) {
+  std::istringstream in(text);
+  // NaN is written as "nan", which operator>> does not read: parse every number by strtod.
+  auto num = [&in]() {
+    std::string w;
+    if (!(in >> w)) throw std::invalid_argument("slide state: truncated");
+    return std::strtod(w.c_str(), nullptr);
+  };
+  const auto n = static_cast<std::size_t>(num());
+  if (n != trials_.size()) throw std::invalid_argument("slide state: another number of trials");
+  for (TrialResult& t : trials_) {
+    t.slipped = num() != 0;
+    t.slip_angle_deg = num();
+    t.onset_time_s = num();
+    t.started = num() != 0;
+    t.local0.x() = num();
+    t.local0.y() = num();
+    t.local0.z() = num();
+    t.run_start = num();
+    t.next_sample = num();
+    const auto m = static_cast<std::size_t>(num());
+    t.tilt_deg.resize(m);
+    t.travel_mm.resize(m);
+    for (std::size_t k = 0; k < m; ++k) {
+      t.tilt_deg[k] = num();
+      t.travel_mm[k] = num();
+    }
+  }
 }
 
 std::pair<double, double> slip_statistics(const std::vector<TrialResult>& trials) {

@@ -81,6 +81,10 @@ class SlideRun {
   bool observe(const World& w);
   const std::vector<TrialResult>& trials() const { return trials_; }
   double tilt_deg(double t) const;
+  /// The detectors' state and the sampled curves, for a checkpoint (text, full precision).
+  std::string save_state() const;
+  /// Restores save_state()'s text; throws std::invalid_argument for another set of trials.
+  void load_state(const std::string& text);
   double surface_z() const { return surface_z_; }
   std::size_t layer_particles() const { return layer_particles_; }
 
