@@ -1,2 +1,6 @@
 add_executable(bench bench.cpp)
 target_link_libraries(bench PRIVATE seedsim_engine CLI11::CLI11 nlohmann_json::nlohmann_json seedsim_options)
+find_package(OpenMP)
+if(OpenMP_CXX_FOUND)
+  target_link_libraries(bench PRIVATE OpenMP::OpenMP_CXX)
+endif()

@@ -95,13 +95,27 @@ bool World::candidates_stale() {
   if (!candidates_valid_) return true;
   const double limit2 = 0.25 * skin_length_ * skin_length_;
   double worst = 0.0;
-  Vec3 lo = Vec3::Constant(std::numeric_limits<double>::infinity()), hi = -lo;
-  const std::size_t m = sphere_pos_.size();
-  for (std::size_t s = 0; s < m; ++s) {
-    worst = std::max(worst, (sphere_pos_[s] - build_sphere_pos_[s]).squaredNorm());
-    lo = lo.cwiseMin(sphere_pos_[s]);
-    hi = hi.cwiseMax(sphere_pos_[s]);
+  double lx = std::numeric_limits<double>::infinity(), ly = lx, lz = lx, hx = -lx, hy = -lx,
+         hz = -lx;
+  const std::ptrdiff_t m = static_cast<std::ptrdiff_t>(sphere_pos_.size());
+#ifdef SEEDSIM_OPENMP
+#pragma omp parallel for schedule(static) num_threads(threads_) if (threads_ > 1 && m > 4096) \
+    reduction(max                                                                             \
+              : worst, hx, hy, hz) reduction(min                                              \
+                                             : lx, ly, lz)
+#endif
+  for (std::ptrdiff_t i = 0; i < m; ++i) {
+    const std::size_t s = static_cast<std::size_t>(i);
+    const Vec3& p = sphere_pos_[s];
+    worst = std::max(worst, (p - build_sphere_pos_[s]).squaredNorm());
+    lx = std::min(lx, p.x());
+    ly = std::min(ly, p.y());
+    lz = std::min(lz, p.z());
+    hx = std::max(hx, p.x());
+    hy = std::max(hy, p.y());
+    hz = std::max(hz, p.z());
   }
+  const Vec3 lo(lx, ly, lz), hi(hx, hy, hz);
   if (worst > limit2) return true;
   // A moving wall: its points near the spheres moved at most |dx| + angle * (distance from
   // its origin to the far corner of the spheres' bounding box).
@@ -143,10 +157,10 @@ RawContact World::wall_contact(std::size_t s, std::size_t w, const SurfacePoint&
   return c;
 }
 
-void World::narrowphase() {
-  raw_.clear();
-  std::vector<SurfacePoint> mesh_points;
-  for (const Candidate& cd : candidates_) {
+void World::narrowphase_range(std::size_t begin, std::size_t end, std::vector<RawContact>& out,
+                              std::vector<SurfacePoint>& mesh_points) const {
+  for (std::size_t ci = begin; ci < end; ++ci) {
+    const Candidate& cd = candidates_[ci];
     if (!cd.key.is_wall()) {
       const std::size_t sa = cd.sphere_a, sb = cd.other;
       const Vec3 d = sphere_pos_[sb] - sphere_pos_[sa];
@@ -163,7 +177,7 @@ void World::narrowphase() {
       c.point = sphere_pos_[sa] + (ra - 0.5 * c.overlap) * c.normal;
       c.radius_a = ra;
       c.radius_b = rb;
-      raw_.push_back(c);
+      out.push_back(c);
       continue;
     }
     const std::size_t s = cd.sphere_a, w = cd.other;
@@ -175,7 +189,7 @@ void World::narrowphase() {
       mesh_surface_points(def, candidate_tris_.data() + cd.tri_begin,
                           static_cast<std::size_t>(cd.tri_count), local, r, mesh_points);
       for (std::size_t k = 0; k < mesh_points.size(); ++k) {
-        raw_.push_back(wall_contact(s, w, mesh_points[k], static_cast<std::uint32_t>(k)));
+        out.push_back(wall_contact(s, w, mesh_points[k], static_cast<std::uint32_t>(k)));
       }
       continue;
     }
@@ -193,8 +207,35 @@ void World::narrowphase() {
       case WallKind::mesh:
         break;
     }
-    if (sp.distance < r) raw_.push_back(wall_contact(s, w, sp, 0));
+    if (sp.distance < r) out.push_back(wall_contact(s, w, sp, 0));
   }
+}
+
+void World::narrowphase() {
+  raw_.clear();
+  const std::size_t n = candidates_.size();
+  // Fixed blocks of candidates, independent of the thread count; each block's contacts are
+  // appended in block order, so the list is the same (and sorted) however many threads ran.
+  constexpr std::size_t kBlock = 256;
+  const std::size_t blocks = (n + kBlock - 1) / kBlock;
+  if (threads_ <= 1 || blocks <= 1) {
+    std::vector<SurfacePoint> mesh_points;
+    narrowphase_range(0, n, raw_, mesh_points);
+    return;
+  }
+  block_raw_.resize(blocks);
+  const std::ptrdiff_t nb = static_cast<std::ptrdiff_t>(blocks);
+#ifdef SEEDSIM_OPENMP
+#pragma omp parallel for schedule(static) num_threads(threads_)
+#endif
+  for (std::ptrdiff_t bi = 0; bi < nb; ++bi) {
+    const std::size_t b = static_cast<std::size_t>(bi);
+    std::vector<SurfacePoint> mesh_points;
+    block_raw_[b].clear();
+    narrowphase_range(b * kBlock, std::min(n, (b + 1) * kBlock), block_raw_[b], mesh_points);
+  }
+  for (const std::vector<RawContact>& part : block_raw_)
+    raw_.insert(raw_.end(), part.begin(), part.end());
 }
 
 void World::compute_forces() {

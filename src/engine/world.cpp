@@ -111,6 +111,8 @@ int World::add_body(const BodyDef& def) {
     bound = std::max(bound, s.offset.norm() + s.radius);
   }
   bounding_radius_.push_back(bound);
+  isotropic_.push_back(moments.x() == moments.y() && moments.y() == moments.z());
+  point_body_.push_back(def.spheres.size() == 1 && def.spheres[0].offset.isZero());
   sphere_begin_.push_back(sphere_radius_.size());
   return static_cast<int>(id);
 }
@@ -260,7 +262,16 @@ void World::update_kinematics() {
 }
 
 void World::update_spheres() {
-  for (std::size_t b = 0; b < x_.size(); ++b) {
+  const std::ptrdiff_t n = static_cast<std::ptrdiff_t>(x_.size());
+#ifdef SEEDSIM_OPENMP
+#pragma omp parallel for schedule(static) num_threads(threads_) if (threads_ > 1 && n > 2048)
+#endif
+  for (std::ptrdiff_t i = 0; i < n; ++i) {
+    const std::size_t b = static_cast<std::size_t>(i);
+    if (point_body_[b]) {  // one sphere at the centre of mass: no rotation needed
+      sphere_pos_[sphere_begin_[b]] = x_[b];
+      continue;
+    }
     const Eigen::Matrix3d r = q_[b].toRotationMatrix();
     for (std::size_t s = sphere_begin_[b]; s < sphere_begin_[b + 1]; ++s) {
       sphere_pos_[s] = x_[b] + r * sphere_offset_[s];
@@ -294,11 +305,22 @@ void World::step() {
     contact_count_ = bullet_->bullet_contact_count();
     return;
   }
-  for (std::size_t b = 0; b < x_.size(); ++b) {
+  const std::ptrdiff_t n = static_cast<std::ptrdiff_t>(x_.size());
+#ifdef SEEDSIM_OPENMP
+#pragma omp parallel for schedule(static) num_threads(threads_) if (threads_ > 1 && n > 2048)
+#endif
+  for (std::ptrdiff_t i = 0; i < n; ++i) {
+    const std::size_t b = static_cast<std::size_t>(i);
     if (!is_free(b)) continue;
     v_[b] += (0.5 * h / mass_[b]) * f_[b];
     L_[b] += 0.5 * h * t_[b];
     x_[b] += h * v_[b];
+    if (isotropic_[b]) {
+      // omega = L / I does not depend on the orientation: one exact turn.
+      w_[b] = L_[b] / inertia_[b].x();
+      q_[b] = rotate_by(q_[b], w_[b], h);
+      continue;
+    }
     // Midpoint rotation: omega at the half-turned orientation, then the full turn.
     const Vec3 w1 = omega_from_momentum(b, q_[b], L_[b]);
     const Quat q_half = rotate_by(q_[b], w1, 0.5 * h);
@@ -311,11 +333,15 @@ void World::step() {
   update_kinematics();
   update_spheres();
   compute_forces();
-  for (std::size_t b = 0; b < x_.size(); ++b) {
+#ifdef SEEDSIM_OPENMP
+#pragma omp parallel for schedule(static) num_threads(threads_) if (threads_ > 1 && n > 2048)
+#endif
+  for (std::ptrdiff_t i = 0; i < n; ++i) {
+    const std::size_t b = static_cast<std::size_t>(i);
     if (!is_free(b)) continue;
     v_[b] += (0.5 * h / mass_[b]) * f_[b];
     L_[b] += 0.5 * h * t_[b];
-    w_[b] = omega_from_momentum(b, q_[b], L_[b]);
+    w_[b] = isotropic_[b] ? Vec3(L_[b] / inertia_[b].x()) : omega_from_momentum(b, q_[b], L_[b]);
   }
 }
 

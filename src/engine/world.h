@@ -266,6 +266,8 @@ class World {
   std::vector<Motion> prescribed_;
   std::vector<Pose> initial_pose_;
   std::vector<double> bounding_radius_;
+  std::vector<char> isotropic_;   ///< principal moments equal: omega = L / I
+  std::vector<char> point_body_;  ///< a single sphere at the centre of mass
   // child spheres
   std::vector<std::size_t> sphere_begin_{0};
   std::vector<Vec3> sphere_offset_, sphere_pos_;
@@ -293,6 +295,8 @@ class World {
   void rebuild_candidates();
   bool candidates_stale();
   void narrowphase();
+  void narrowphase_range(std::size_t begin, std::size_t end, std::vector<RawContact>& out,
+                         std::vector<SurfacePoint>& mesh_points) const;
   void update_wall_frames();
   RawContact wall_contact(std::size_t s, std::size_t w, const SurfacePoint& sp,
                           std::uint32_t slot) const;
@@ -316,6 +320,7 @@ class World {
   std::vector<ContactKey> ended_keys_;
   std::vector<law::ContactHistory> ended_hist_;
   std::vector<RawContact> raw_;
+  std::vector<std::vector<RawContact>> block_raw_;
   std::vector<law::ContactResult> results_;
   std::vector<ContactRecord> records_;
   std::size_t contact_count_ = 0;

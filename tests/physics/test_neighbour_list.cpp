@@ -4,6 +4,7 @@
 
 #include <random>
 
+#include "engine/settle_case.h"
 #include "fixtures.h"
 
 namespace seedsim::test {
@@ -95,6 +96,28 @@ TEST(NeighbourList, ResultsDoNotDependOnTheThreadCount) {
   one->run(3000);
   two->run(3000);
   EXPECT_EQ(one->state_hash(), two->state_hash());
+}
+
+TEST(NeighbourList, SettleCaseIsThreadIndependentAndMatchesThePerStepPath) {
+  // settle-1k: enough candidates for the blocked parallel narrowphase.
+  SettleCase c;
+  auto run = [&](double skin, int threads) {
+    WorldConfig cfg = settle_config(c, ContactMode::dem);
+    cfg.skin = skin;
+    cfg.threads = threads;
+    auto w = std::make_unique<World>(cfg);
+    build_settle_case(*w, c);
+    w->initialize();
+    w->run(1500);
+    EXPECT_GT(w->candidate_count(), 512u);  // several 256-candidate blocks
+    return std::make_pair(w->state_hash(), w->contact_count());
+  };
+  const auto per_step = run(0.0, 1);
+  const auto one = run(0.4, 1);
+  const auto two = run(0.4, 2);
+  EXPECT_EQ(one, two);
+  EXPECT_EQ(one, per_step);
+  EXPECT_GT(one.second, 500u);
 }
 
 }  // namespace
