@@ -23,6 +23,7 @@ CompressionSpec CompressionSpec::read(Config& c) {
   s.withdraw_extra = c.non_negative("compression.withdraw_extra_mm") * 1e-3;
   s.inertia_limit = c.positive("compression.inertia_limit");
   s.sample_rate = c.positive("compression.sample_rate_hz");
+  s.force_resolution = c.non_negative("compression.force_resolution_N");
   s.trial = static_cast<int>(c.integer("compression.trial", 1, 1000000));
   return s;
 }
@@ -211,8 +212,11 @@ CompressionResult run_compression(const CommonOptions& opt) {
   j["parameter_set"] = s.params.set_name;
   j["seed_soil_surface_energy_J_m2"] = s.params.seed_soil.surface_energy;
   j["peak_force_N"] = acc.peak;
-  j["pull_off_force_N"] = acc.pull_off;
-  j["adhesion_to_weight_ratio"] = -acc.pull_off / weight;
+  const double pull_off = acc.pull_off < -cs.force_resolution ? acc.pull_off : 0.0;
+  j["pull_off_force_N"] = pull_off;
+  j["adhesion_to_weight_ratio"] = -pull_off / weight;
+  j["min_withdrawal_force_N"] = acc.pull_off;
+  j["force_resolution_N"] = cs.force_resolution;
   j["hysteresis_work_J"] = acc.work;
   j["force_measured"] = measured;
   j["first_touch_time_s"] = acc.touched ? acc.t_touch : -1.0;
@@ -231,13 +235,11 @@ CompressionResult run_compression(const CommonOptions& opt) {
           : nlohmann::ordered_json();
   j["bed_particles"] = soil.size();
   j["bed_key"] = bed.key;
-  j["bed_from_cache"] = bed.from_cache;
   j["bed_surface_mm"] = bed.surface_z * 1e3;
   j["time_step_s"] = w.dt();
   j["steps"] = w.step_count();
   j["simulated_time_s"] = w.time();
   j["frames"] = loop.frames_written();
-  j["wall_time_s"] = wall_s;
 
   // Recording set (FORMAT.md): the curve as the lab's texture analyser would export it.
   RecordingSet rs;
@@ -261,10 +263,9 @@ CompressionResult run_compression(const CommonOptions& opt) {
   // Figure 9 of the paper: force against displacement, pressing and withdrawing.
   io::PlotSpec p;
   char title[200];
-  std::snprintf(title, sizeof title,
-                "compression %s, %s: peak %.3g N, pull-off %.3g N (%.1f x weight)",
-                s.params.set_name.c_str(), to_string(s.contacts), acc.peak, acc.pull_off,
-                -acc.pull_off / weight);
+  std::snprintf(
+      title, sizeof title, "compression %s, %s: peak %.3g N, pull-off %.3g N (%.1f x weight)",
+      s.params.set_name.c_str(), to_string(s.contacts), acc.peak, pull_off, -pull_off / weight);
   p.title = title;
   p.x_label = "probe displacement past first touch (mm)";
   p.y_label = "force on the probe (N)";
@@ -288,9 +289,9 @@ CompressionResult run_compression(const CommonOptions& opt) {
       opt.summary.empty() ? out / "compression_summary.json" : std::filesystem::path(opt.summary);
   write_json(summary, j);
   std::printf(
-      "compression: peak %.4g N, pull-off %.4g N (%.1f x seed weight), hysteresis %.4g J, depth "
-      "reached %.3f mm\n",
-      acc.peak, acc.pull_off, -acc.pull_off / weight, acc.work, acc.max_travel * 1e3);
+      "compression: peak %.4g N, pull-off %.4g N (%.1f x seed weight; least force on withdrawal "
+      "%.3g N), hysteresis %.4g J, depth reached %.3f mm\n",
+      acc.peak, pull_off, -pull_off / weight, acc.pull_off, acc.work, acc.max_travel * 1e3);
   std::printf("inertia check: bed kinetic / elastic energy at peak load = %.3g (limit %.3g): %s\n",
               acc.inertia_ratio, cs.inertia_limit,
               res.inertia_ok ? "negligible" : "NOT negligible, slow the probe down");

@@ -30,6 +30,10 @@ struct CompressionSpec {
   double withdraw_extra = 1e-3;  ///< above the start height on the way up (unit: m)
   double inertia_limit = 0.05;   ///< (unit: -)
   double sample_rate = 5000;     ///< recording-set rows per second (unit: Hz)
+  /// The instrument's force resolution (unit: N): a withdrawal force less negative than minus
+  /// this is no pull-off. Hertz-Mindlin's viscous damping keeps its tensile part while two
+  /// spheres separate (README, law choices), a transient pull of ~1e-5 N that is not adhesion.
+  double force_resolution = 1e-4;
   int trial = 1;
   /// Reads compression.* (keys with units in their names: probe_speed_mm_s, ...).
   static CompressionSpec read(Config& c);

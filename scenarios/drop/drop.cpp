@@ -38,7 +38,8 @@ struct Accum {
   double rest_since = -1, time_to_rest = -1;
   double e_min = std::numeric_limits<double>::infinity(), max_rise = 0;
   double next_frame = 0;
-  double rebound[64] = {};  // mm; more bounces than this are counted, not listed
+  double rebound[64] = {};  // rise above lift-off (mm); more bounces are counted, not listed
+  double apex[64] = {};     // apex of the lowest point above the soil surface (mm)
 };
 
 std::string io_fmt(double v) {
@@ -125,7 +126,8 @@ DropResult run_drop(const CommonOptions& opt) {
   const double z0 = bed.surface_z;
   const auto sample = [&](const World& ww) {
     const Vec3& x = ww.position(seed);
-    return DropSample{ww.time(), x.x(), x.z() - z0, lowest_point(ww, seed) - z0, total_energy(ww)};
+    return DropSample{ww.time(),       x.x(), x.y(), x.z() - z0, lowest_point(ww, seed) - z0,
+                      total_energy(ww)};
   };
   if (!loop.resumed()) {
     const DropSample s0 = sample(w);
@@ -164,7 +166,10 @@ DropResult run_drop(const CommonOptions& opt) {
     } else if (contact && acc.flying) {
       acc.flying = 0;
       if (acc.apex_z - acc.liftoff_z > ds.bounce_min) {
-        if (acc.bounces < 64) acc.rebound[acc.bounces] = acc.apex_z * 1e3;
+        if (acc.bounces < 64) {
+          acc.rebound[acc.bounces] = (acc.apex_z - acc.liftoff_z) * 1e3;
+          acc.apex[acc.bounces] = acc.apex_z * 1e3;
+        }
         ++acc.bounces;
       }
     }
@@ -199,9 +204,14 @@ DropResult run_drop(const CommonOptions& opt) {
   j["tilt_deg"] = ds.tilt_deg;
   j["impact_speed_m_s"] = acc.impact_speed;
   j["free_fall_impact_speed_m_s"] = std::sqrt(2 * 9.81 * ds.height);
-  nlohmann::ordered_json reb = nlohmann::ordered_json::array();
-  for (int k = 0; k < std::min(acc.bounces, 64); ++k) reb.push_back(acc.rebound[k]);
+  nlohmann::ordered_json reb = nlohmann::ordered_json::array(),
+                         apex = nlohmann::ordered_json::array();
+  for (int k = 0; k < std::min(acc.bounces, 64); ++k) {
+    reb.push_back(acc.rebound[k]);
+    apex.push_back(acc.apex[k]);
+  }
   j["rebound_height_mm"] = reb;
+  j["rebound_apex_mm"] = apex;
   j["bounce_count"] = acc.bounces;
   j["rest_displacement_mm"] = std::hypot(end.x() - acc.impact_x, end.y() - acc.impact_y) * 1e3;
   j["time_to_rest_s"] =

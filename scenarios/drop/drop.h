@@ -2,12 +2,13 @@
 // drop: the bedding stage. A seed is released at rest, its lowest point `height` above the
 // levelled soil surface, flat side down and then tilted by `tilt_deg` about its long axis; it
 // falls, bounces on the soil and comes to rest. Measured: the impact speed (at first contact),
-// the apex of the seed's lowest point above the soil surface in each flight after an impact (a
-// bounce rises more than bounce_min_mm above its lift-off), how far the seed ends from where
-// it first touched, and when it came to rest (speed of every point below rest_speed_m_s for
-// rest_time_s). The total mechanical energy (kinetic + potential + stored elastic, of every
-// body) is tracked each step; its largest rise is reported as energy_max_rise_J (it must not
-// rise: the walls are static and every law dissipates).
+// for each flight after an impact how high the seed's lowest point rose above its lift-off
+// (rebound_height_mm; a bounce rises more than bounce_min_mm) and its apex above the soil
+// surface (rebound_apex_mm; it may be below 0 when the seed sits in its own dent), how far the seed
+// ends from where it first touched, and when it came to rest (speed of every point below
+// rest_speed_m_s for rest_time_s). The total mechanical energy (kinetic + potential + stored
+// elastic, of every body) is tracked each step; its largest rise is reported as energy_max_rise_J
+// (it must not rise: the walls are static and every law dissipates).
 #include <nlohmann/json.hpp>
 #include <vector>
 

@@ -1,0 +1,214 @@
+// The scenario infrastructure: configuration layers and their errors, the contact switch, the
+// recording-set writer (read back as FORMAT.md describes it) and the soil-bed cache.
+#include <gtest/gtest.h>
+
+#include <toml++/toml.h>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "bed.h"
+#include "cli.h"
+#include "clump_body.h"
+#include "common/error.h"
+#include "recording.h"
+
+namespace seedsim::scenario {
+namespace {
+
+std::filesystem::path tmp(const std::string& name) {
+  const auto d = std::filesystem::temp_directory_path() / "seedsim-test-scenario-common";
+  std::filesystem::create_directories(d);
+  return d / name;
+}
+
+std::filesystem::path write(const std::string& name, const std::string& text) {
+  const auto p = tmp(name);
+  std::ofstream(p) << text;
+  return p;
+}
+
+std::string error_of(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const std::exception& e) {
+    return e.what();
+  }
+  return "";
+}
+
+Config ci(const std::string& scenario, std::vector<std::string> sets = {},
+          const std::filesystem::path& user = {}) {
+  return Config::load(Config::preset_path(scenario, "ci"), user, "", sets);
+}
+
+TEST(ScenarioConfig, EveryShippedPresetAndParameterSetLoadsAndValidates) {
+  for (const char* scenario : {"compression", "drop"}) {
+    for (const char* preset : {"ci", "paper"}) {
+      for (const char* params : {"soil_15", "soil_20", "soil_25"}) {
+        CommonOptions o(scenario);
+        o.preset = preset;
+        o.params = params;
+        scenario::Setup s = scenario::Setup::load(o);
+        EXPECT_EQ(s.params.set_name, params);
+        EXPECT_EQ(s.params.seed_soil.normal, law::NormalModel::eepa);
+      }
+    }
+  }
+  // The paper's calibrated seed-soil sets (section 3.2) and its fixed seed-seed values (2.2).
+  CommonOptions o("compression");
+  o.params = "soil_20";
+  scenario::Setup s = scenario::Setup::load(o);
+  EXPECT_EQ(s.params.seed_soil.static_friction, 0.19);
+  EXPECT_EQ(s.params.seed_soil.surface_energy, 1.12);
+  EXPECT_EQ(s.params.seed_soil.plasticity_ratio, 0.63);
+  EXPECT_EQ(s.params.seed_soil.restitution, 0.7);
+  EXPECT_EQ(s.params.seed_soil.tensile_exponent, 3.0);
+  EXPECT_EQ(s.params.seed_soil.tangential_multiplier, 0.67);
+  EXPECT_EQ(s.params.seed_seed.surface_energy, 0.0);
+  EXPECT_EQ(s.params.seed_seed.tensile_exponent, 0.0);
+  EXPECT_EQ(s.params.seed_seed.plasticity_ratio, 0.0);
+  EXPECT_NEAR(s.seed.mass, 0.31e-3, 1e-12);  // the paper's 0.31 g seed
+}
+
+TEST(ScenarioConfig, OverridesChangeTheValueAndKeepTheirProvenance) {
+  Config c = ci("compression", {"seed_soil.surface_energy=5", "compression.probe_speed_mm_s=2.5"});
+  EXPECT_EQ(c.number("seed_soil.surface_energy"), 5.0);  // an integer is accepted for a number
+  EXPECT_EQ(c.number("compression.probe_speed_mm_s"), 2.5);
+  EXPECT_EQ(c.where("seed_soil.surface_energy"), "--set");
+  EXPECT_NE(c.where("seed_soil.restitution").find("soil_25.toml:"), std::string::npos);
+}
+
+TEST(ScenarioConfig, UnknownKeysAndImpossibleValuesAreErrorsNamingTheKey) {
+  // --set of a key nobody defines.
+  EXPECT_NE(error_of([] {
+              ci("compression", {"seed_soil.surface_energie=2"});
+            }).find("unknown key 'seed_soil.surface_energie'"),
+            std::string::npos);
+  // --set of the wrong type.
+  EXPECT_NE(error_of([] { ci("compression", {"bed.shapes=3"}); }).find("'bed.shapes'"),
+            std::string::npos);
+  // A user file with an unknown key: file, line and key.
+  const auto user = write("user.toml", "[bed]\nlevel_mm = 5.0\nlevle_mm = 4.0\n");
+  const std::string e = error_of([&] { ci("compression", {}, user); });
+  EXPECT_NE(e.find("user.toml:3"), std::string::npos) << e;
+  EXPECT_NE(e.find("unknown key 'bed.levle_mm'"), std::string::npos) << e;
+  // Impossible values: each names its key.
+  const auto fails = [](const std::string& set, const std::string& key) {
+    CommonOptions o("compression");
+    o.sets = {set};
+    const std::string msg = error_of([&] {
+      scenario::Setup s = scenario::Setup::load(o);
+      s.config.positive("compression.probe_speed_mm_s");
+    });
+    EXPECT_NE(msg.find(key), std::string::npos) << set << " -> '" << msg << "'";
+  };
+  fails("compression.probe_speed_mm_s=-1", "compression.probe_speed_mm_s");
+  fails("seed_soil.restitution=1.5", "seed_soil.restitution");
+  fails("seed_soil.plasticity_ratio=1.0", "seed_soil.plasticity_ratio");
+  fails("materials.soil.poisson_ratio=0.7", "materials.soil.poisson_ratio");
+  fails("bed.fractions=[0.5]", "bed.fractions");
+  fails("seed.shape=\"no_such_seed\"", "no_such_seed");
+  // A key that nobody reads is refused by finish().
+  Config c = ci("compression");
+  EXPECT_NE(error_of([&] { c.finish(); }).find("unknown key"), std::string::npos);
+}
+
+TEST(ScenarioParams, HertzMindlinSwitchResetsEepaFieldsAndValidates) {
+  CommonOptions o("compression");
+  o.contacts = "hertz-mindlin";
+  scenario::Setup s = scenario::Setup::load(o);
+  for (const law::Interaction* p :
+       {&s.params.seed_soil, &s.params.soil_soil, &s.params.seed_seed}) {
+    EXPECT_EQ(p->normal, law::NormalModel::hertz_mindlin);
+    EXPECT_EQ(p->surface_energy, 0.0);
+    EXPECT_EQ(p->plasticity_ratio, 0.0);
+    std::vector<std::string> problems;
+    law::validate(*p, "x", problems);
+    EXPECT_TRUE(problems.empty()) << problems.front();
+  }
+  EXPECT_EQ(s.params.seed_soil.static_friction, 0.10);  // friction and restitution kept
+  EXPECT_EQ(s.params.seed_soil.restitution, 0.7);
+  EXPECT_EQ(s.params_for_bed.seed_soil.normal, law::NormalModel::eepa);  // the bed: as configured
+  EXPECT_EQ(contact_mode(parse_contacts("bullet")), ContactMode::bullet);
+  EXPECT_THROW(parse_contacts("jkr"), InputError);
+}
+
+TEST(RecordingSet, WritesFormatMdManifestAndCsv) {
+  RecordingSet rs;
+  rs.name = "test \"set\"";
+  rs.seed = "horse_tooth";
+  rs.seed_mass_g = 0.31;
+  rs.soil_moisture_percent = 25;
+  Recording r;
+  r.kind = "compression";
+  r.file = "compression_1.csv";
+  r.keys = {{"trial", std::int64_t{1}}, {"probe_speed_mm_s", 1.0}, {"max_depth_mm", 1.45}};
+  r.columns = {"time_s", "displacement_mm", "force_N"};
+  r.rows = {{0.0, 0.0, 0.0}, {0.01, 0.01, -0.5}};
+  rs.recordings.push_back(r);
+  const auto dir = tmp("recording");
+  std::filesystem::remove_all(dir);
+  rs.write(dir);
+  const toml::table t = toml::parse_file((dir / "experiment.toml").string());
+  EXPECT_EQ(t["experiment"]["name"].value<std::string>(), "test \"set\"");
+  EXPECT_EQ(t["experiment"]["seed_mass_g"].value<double>(), 0.31);
+  const toml::array* recs = t["recording"].as_array();
+  ASSERT_TRUE(recs && recs->size() == 1);
+  const toml::table& rec = *recs->front().as_table();
+  EXPECT_EQ(rec["kind"].value<std::string>(), "compression");
+  EXPECT_EQ(rec["trial"].value<std::int64_t>(), 1);
+  EXPECT_EQ(rec["max_depth_mm"].value<double>(), 1.45);
+  std::ifstream csv(dir / "compression_1.csv");
+  std::string line, header;
+  while (std::getline(csv, line))
+    if (!line.starts_with("#")) {
+      header = line;
+      break;
+    }
+  EXPECT_EQ(header, "time_s,displacement_mm,force_N");
+  std::getline(csv, line);
+  std::getline(csv, line);
+  EXPECT_EQ(line, "0.01,0.01,-0.5");
+}
+
+TEST(SoilBed, PreparedOnceThenReusedBitForBit) {
+  // A tiny bed in a fresh cache: the second call reads the cache and gives the same bytes.
+  Config c = ci("compression", {"bed.length_mm=8", "bed.width_mm=8", "bed.level_mm=3",
+                                "bed.rain_time_s=0.06", "bed.relax_time_s=0.02"});
+  const shapes::Clump seed = load_clump("horse_tooth");
+  const SeedSoilParams p = SeedSoilParams::read(c, seed.density);
+  const BedSpec spec = BedSpec::read(c);
+  const auto cache = tmp("cache");
+  std::filesystem::remove_all(cache);
+  const Bed a = prepare_bed(spec, p, cache, false);
+  const Bed b = prepare_bed(spec, p, cache, false);
+  EXPECT_FALSE(a.from_cache);
+  EXPECT_TRUE(b.from_cache);
+  EXPECT_TRUE(std::filesystem::exists(a.file));
+  ASSERT_EQ(a.particles.size(), b.particles.size());
+  ASSERT_GT(a.particles.size(), 5u);
+  for (std::size_t k = 0; k < a.particles.size(); ++k) {
+    EXPECT_EQ(a.particles[k].position, b.particles[k].position);
+    EXPECT_EQ(a.particles[k].orientation.coeffs(), b.particles[k].orientation.coeffs());
+  }
+  EXPECT_EQ(a.surface_z, b.surface_z);
+  // Levelled: no centre above the scraper; surface about one particle radius above it.
+  for (const BedParticle& q : a.particles) EXPECT_LE(q.position.z(), 3e-3 + 1e-4);
+  EXPECT_GT(a.surface_z, 2e-3);
+  EXPECT_LT(a.surface_z, 4.5e-3);
+  // A changed soil parameter is another bed.
+  SeedSoilParams p2 = p;
+  p2.soil_soil.static_friction = 0.3;
+  const Bed c2 = prepare_bed(spec, p2, cache, false);
+  EXPECT_NE(c2.key, a.key);
+  EXPECT_FALSE(c2.from_cache);
+  // The seed-soil parameters are not part of the bed.
+  SeedSoilParams p3 = p;
+  p3.seed_soil.surface_energy = 1.0;
+  EXPECT_EQ(prepare_bed(spec, p3, cache, false).key, a.key);
+}
+
+}  // namespace
+}  // namespace seedsim::scenario
