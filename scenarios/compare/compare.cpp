@@ -2,6 +2,7 @@
 // scenario's own executable with --contacts eepa | hertz-mindlin | bullet and the same preset
 // and overrides, reads the JSON summaries, and writes
 //   <out>/compare.md    a Markdown table: every numeric summary value with a unit in its name
+//                       that differs between the modes (plus the references: atan, paper, ...)
 //   <out>/compare.csv   the same, one row per (scenario, value)
 //   <out>/compare.png   one panel per scenario: its headline value under each mode
 // Running the executables (not linking the scenarios) keeps one code path per scenario: what
@@ -31,7 +32,7 @@ const std::map<std::string, std::vector<std::string>> kHeadline = {
     {"slide", {"slip_angle_deg"}},
     {"repose", {"repose_angle_deg"}},
     {"compression", {"pull_off_force_N", "peak_force_N", "max_force_N"}},
-    {"drop", {"rebound_height_mm", "restitution", "bounce_height_mm"}},
+    {"drop", {"final_height_mm", "rest_displacement_mm"}},
 };
 
 /// Bookkeeping, not physics: left out of the table.
@@ -145,6 +146,20 @@ int main(int argc, char** argv) {
           if ((v.is_number() || v.is_null()) && has_unit(k) && !bookkeeping(k) &&
               std::find(keys.begin(), keys.end(), k) == keys.end())
             keys.push_back(k);
+    // A value the same under all three modes is set-up, not a result (bed height, time step,
+    // probe speed): left out, unless it is a reference to read the others against.
+    std::vector<std::string> shown;
+    for (const std::string& k : keys) {
+      bool same = true;
+      for (const std::string& mode : kModes)
+        same = same && by_mode.count(mode) && by_mode[mode].contains(k) &&
+               by_mode[mode][k] == by_mode[kModes[0]][k];
+      const bool reference = k.find("atan") != std::string::npos ||
+                             k.find("paper") != std::string::npos ||
+                             k.find("free_fall") != std::string::npos;
+      if (!same || reference) shown.push_back(k);
+    }
+    keys = shown;
     for (const std::string& k : keys) {
       md << "| `" << k << "` |";
       csv << sc << "," << k;
