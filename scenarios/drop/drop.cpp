@@ -48,7 +48,24 @@ std::string io_fmt(double v) {
   return b;
 }
 
+/// In Bullet mode the engine keeps no contact records: touching is then found from the
+/// geometry (a seed sphere overlapping a soil sphere or the floor).
+bool seed_overlaps(const World& w, int seed) {
+  const std::size_t s0 = w.first_sphere(seed), s1 = s0 + w.sphere_count(seed);
+  for (std::size_t a = s0; a < s1; ++a) {
+    const Vec3& pa = w.sphere_position(a);
+    if (pa.z() - w.sphere_radius(a) <= 0.0) return true;
+    for (std::size_t b = 0; b < w.sphere_count(); ++b) {
+      if (b >= s0 && b < s1) continue;
+      const double r = w.sphere_radius(a) + w.sphere_radius(b);
+      if ((w.sphere_position(b) - pa).squaredNorm() < r * r) return true;
+    }
+  }
+  return false;
+}
+
 bool seed_in_contact(const World& w, int seed) {
+  if (w.config().mode == ContactMode::bullet) return seed_overlaps(w, seed);
   const auto s = static_cast<std::uint32_t>(seed);
   for (const ContactRecord& r : w.contacts())
     if (r.key.body_a == s || (!r.key.is_wall() && r.key.body_b == s)) return true;
