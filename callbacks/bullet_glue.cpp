@@ -465,6 +465,63 @@ struct BulletBackend::Impl {
     return n;
   }
 
+  /// Bullet mode: the solver's contacts of the last step as the world's records, with the
+  /// force the solver applied (normal and friction impulses over dt), on the lower body.
+  void bullet_records(double dt) {
+    world.records_.clear();
+    for (std::size_t b = 0; b < world.x_.size(); ++b) {
+      if (world.motion_[b] != BodyMotion::free) {
+        world.f_[b].setZero();
+        world.t_[b].setZero();
+      }
+    }
+    for (int m = 0; m < dispatcher->getNumManifolds(); ++m) {
+      const btPersistentManifold* pm = dispatcher->getManifoldByIndexInternal(m);
+      const auto* o0 = pm->getBody0();
+      const auto* o1 = pm->getBody1();
+      for (int k = 0; k < pm->getNumContacts(); ++k) {
+        const btManifoldPoint& cp = pm->getContactPoint(k);
+        // Bullet's solver also pushes on points just outside contact (within its threshold).
+        if (cp.getDistance() >= 0 && cp.getAppliedImpulse() == 0) continue;
+        // Impulse on body 0 along the normal on B (which points from B towards body 0).
+        const btVector3 impulse = cp.m_normalWorldOnB * cp.getAppliedImpulse() +
+                                  cp.m_lateralFrictionDir1 * cp.m_appliedImpulseLateral1 +
+                                  cp.m_lateralFrictionDir2 * cp.m_appliedImpulseLateral2;
+        Vec3 force0 = ei(impulse) / dt;
+        const bool wall0 = o0->getUserIndex2() == kKindWall;
+        const bool wall1 = o1->getUserIndex2() == kKindWall;
+        if (wall0 && wall1) continue;
+        std::uint32_t ia = static_cast<std::uint32_t>(o0->getUserIndex());
+        std::uint32_t ib = static_cast<std::uint32_t>(o1->getUserIndex());
+        std::uint32_t ca = static_cast<std::uint32_t>(std::max(0, cp.m_index0));
+        std::uint32_t cb = static_cast<std::uint32_t>(std::max(0, cp.m_index1));
+        Vec3 normal = -ei(cp.m_normalWorldOnB);  // from body 0 towards body 1
+        Vec3 point = ei(cp.getPositionWorldOnA());
+        if (wall0 || (!wall1 && ia > ib)) {  // the record's body a: the lower body, never a wall
+          std::swap(ia, ib);
+          std::swap(ca, cb);
+          force0 = -force0;
+          normal = -normal;
+          point = ei(cp.getPositionWorldOnB());
+        }
+        ContactRecord rec;
+        rec.key = {ia, ca, (wall0 || wall1) ? (ib | ContactKey::kWallBit) : ib,
+                   (wall0 || wall1) ? 0u : cb};
+        rec.point = point;
+        rec.normal = normal;
+        rec.overlap = -cp.getDistance();
+        rec.force = force0;
+        rec.normal_force = -force0.dot(normal);
+        world.records_.push_back(rec);
+        // Forces on bodies that do not move freely (a probe), as in DEM mode.
+        if (world.motion_[ia] != BodyMotion::free) world.f_[ia] += force0;
+        if (!(wall0 || wall1) && world.motion_[ib] != BodyMotion::free) world.f_[ib] -= force0;
+      }
+    }
+    std::sort(world.records_.begin(), world.records_.end(),
+              [](const ContactRecord& x, const ContactRecord& y) { return x.key < y.key; });
+  }
+
   ~Impl() {
     if (!collision_world) return;
     for (auto& o : body_objects) collision_world->removeCollisionObject(o.get());
@@ -482,6 +539,7 @@ void BulletBackend::detect_candidates(double margin) {
 }
 void BulletBackend::step_bullet(double dt) {
   impl_->step_bullet(dt);
+  impl_->bullet_records(dt);
 }
 std::size_t BulletBackend::candidate_pairs() const {
   return static_cast<std::size_t>(

@@ -302,7 +302,7 @@ void World::step() {
     time_ += h;
     ++step_;
     update_spheres();
-    contact_count_ = bullet_->bullet_contact_count();
+    contact_count_ = records_.size();
     return;
   }
   const std::ptrdiff_t n = static_cast<std::ptrdiff_t>(x_.size());

@@ -215,6 +215,13 @@ TEST(BulletMode, UsesTheSameFrictionAndRestsWithoutSinking) {
                 to_string(mode), a, expected, height * 1e3);
     EXPECT_NEAR(a / expected, 1.0, mode == ContactMode::dem ? 0.01 : 0.05);
     EXPECT_NEAR(height, r, 0.02 * r);
+    // Both modes report their contacts: the normal forces carry m g cos(theta).
+    double fn = 0.0;
+    for (const ContactRecord& c : w.contacts()) fn += c.normal_force;
+    std::printf("  %zu contact records, sum of normal forces / (m g cos) = %.4f\n",
+                w.contacts().size(), fn / (b.mass * 9.81 * std::cos(theta)));
+    EXPECT_GT(w.contacts().size(), 0u);
+    EXPECT_NEAR(fn / (b.mass * 9.81 * std::cos(theta)), 1.0, 0.02);
   }
 }
 
