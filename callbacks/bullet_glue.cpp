@@ -454,27 +454,12 @@ struct BulletBackend::Impl {
     }
   }
 
-  std::size_t contact_points() const {
-    std::size_t n = 0;
-    for (int m = 0; m < dispatcher->getNumManifolds(); ++m) {
-      const btPersistentManifold* pm = dispatcher->getManifoldByIndexInternal(m);
-      for (int k = 0; k < pm->getNumContacts(); ++k) {
-        if (pm->getContactPoint(k).getDistance() < 0) ++n;
-      }
-    }
-    return n;
-  }
-
   /// Bullet mode: the solver's contacts of the last step as the world's records, with the
   /// force the solver applied (normal and friction impulses over dt), on the lower body.
+  /// World::force() of a kinematic body stays zero in this mode: Bullet's impulses on a probe
+  /// include its position correction, not a force a texture analyser would measure.
   void bullet_records(double dt) {
     world.records_.clear();
-    for (std::size_t b = 0; b < world.x_.size(); ++b) {
-      if (world.motion_[b] != BodyMotion::free) {
-        world.f_[b].setZero();
-        world.t_[b].setZero();
-      }
-    }
     for (int m = 0; m < dispatcher->getNumManifolds(); ++m) {
       const btPersistentManifold* pm = dispatcher->getManifoldByIndexInternal(m);
       const auto* o0 = pm->getBody0();
@@ -513,9 +498,6 @@ struct BulletBackend::Impl {
         rec.force = force0;
         rec.normal_force = -force0.dot(normal);
         world.records_.push_back(rec);
-        // Forces on bodies that do not move freely (a probe), as in DEM mode.
-        if (world.motion_[ia] != BodyMotion::free) world.f_[ia] += force0;
-        if (!(wall0 || wall1) && world.motion_[ib] != BodyMotion::free) world.f_[ib] -= force0;
       }
     }
     std::sort(world.records_.begin(), world.records_.end(),
@@ -544,9 +526,6 @@ void BulletBackend::step_bullet(double dt) {
 std::size_t BulletBackend::candidate_pairs() const {
   return static_cast<std::size_t>(
       impl_->broadphase->getOverlappingPairCache()->getNumOverlappingPairs());
-}
-std::size_t BulletBackend::bullet_contact_count() const {
-  return impl_->contact_points();
 }
 
 }  // namespace seedsim

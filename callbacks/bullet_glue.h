@@ -74,8 +74,6 @@ class BulletBackend {
   void step_bullet(double dt);
   /// Overlapping pairs in the broadphase after the last detection.
   std::size_t candidate_pairs() const;
-  /// Contact points with negative distance in Bullet's manifolds (bullet mode).
-  std::size_t bullet_contact_count() const;
 
   struct Impl;
 

@@ -22,19 +22,6 @@ const char* to_string(ContactMode m) {
   return m == ContactMode::dem ? "dem" : "bullet";
 }
 
-std::size_t ContactKeyHash::operator()(const ContactKey& k) const noexcept {
-  auto mix = [](std::uint64_t x) {  // splitmix64 finaliser
-    x ^= x >> 30;
-    x *= 0xbf58476d1ce4e5b9ULL;
-    x ^= x >> 27;
-    x *= 0x94d049bb133111ebULL;
-    return x ^ (x >> 31);
-  };
-  const std::uint64_t lo = (std::uint64_t{k.body_a} << 32) | k.child_a;
-  const std::uint64_t hi = (std::uint64_t{k.body_b} << 32) | k.child_b;
-  return static_cast<std::size_t>(mix(lo) ^ (mix(hi) + 0x9e3779b97f4a7c15ULL));
-}
-
 BodyDef sphere_body(double radius, double density, int type, const Vec3& position) {
   BodyDef b;
   b.spheres = {{Vec3::Zero(), radius}};

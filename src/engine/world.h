@@ -18,7 +18,6 @@
 #include <filesystem>
 #include <memory>
 #include <string>
-#include <unordered_map>
 #include <vector>
 
 #include "bullet_glue.h"
@@ -116,9 +115,6 @@ struct ContactKey {
   std::uint32_t wall() const { return body_b & ~kWallBit; }
   friend bool operator==(const ContactKey&, const ContactKey&) = default;
   friend auto operator<=>(const ContactKey&, const ContactKey&) = default;
-};
-struct ContactKeyHash {
-  std::size_t operator()(const ContactKey& k) const noexcept;
 };
 
 /// What the glue reports for one child-sphere contact in one step.
