@@ -342,21 +342,11 @@ struct BulletBackend::Impl {
       const std::size_t s = s0 + k;
       const double reach = world.sphere_radius_[s] + margin;
       const Vec3 local = q_inv * (world.sphere_pos_[s] - pose.position);
-      double distance = 0.0;
-      switch (def.kind) {
-        case WallKind::plane:
-          distance = closest_on_plane(local).distance;
-          break;
-        case WallKind::box:
-          distance = closest_on_box(def.half_extents, local).distance;
-          break;
-        case WallKind::cylinder:
-          distance = closest_on_cylinder(def.radius, def.height, local).distance;
-          break;
-        case WallKind::mesh:
-          mesh_candidates(s, w, local, reach, wall_obj);
-          continue;
+      if (def.kind == WallKind::mesh) {
+        mesh_candidates(s, w, local, reach, wall_obj);
+        continue;
       }
+      const double distance = closest_on_analytic_wall(def, local).distance;
       if (distance < reach) world.report_wall_candidate(s, w, -1);
     }
   }

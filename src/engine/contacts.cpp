@@ -193,20 +193,7 @@ void World::narrowphase_range(std::size_t begin, std::size_t end, std::vector<Ra
       }
       continue;
     }
-    SurfacePoint sp;
-    switch (def.kind) {
-      case WallKind::plane:
-        sp = closest_on_plane(local);
-        break;
-      case WallKind::box:
-        sp = closest_on_box(def.half_extents, local);
-        break;
-      case WallKind::cylinder:
-        sp = closest_on_cylinder(def.radius, def.height, local);
-        break;
-      case WallKind::mesh:
-        break;
-    }
+    const SurfacePoint sp = closest_on_analytic_wall(def, local);
     if (sp.distance < r) out.push_back(wall_contact(s, w, sp, 0));
   }
 }

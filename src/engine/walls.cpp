@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <stdexcept>
 
 namespace seedsim {
 
@@ -71,6 +72,20 @@ SurfacePoint closest_on_triangle(const Vec3& a, const Vec3& b, const Vec3& c, co
   }
   const double denom = 1.0 / (va + vb + vc);
   return make(a + ab * (vb * denom) + ac * (vc * denom), true);
+}
+
+SurfacePoint closest_on_analytic_wall(const WallDef& wall, const Vec3& local) {
+  switch (wall.kind) {
+    case WallKind::plane:
+      return closest_on_plane(local);
+    case WallKind::box:
+      return closest_on_box(wall.half_extents, local);
+    case WallKind::cylinder:
+      return closest_on_cylinder(wall.radius, wall.height, local);
+    case WallKind::mesh:
+      break;
+  }
+  throw std::logic_error("closest_on_analytic_wall: a mesh wall has no single closest point");
 }
 
 void mesh_surface_points(const WallDef& mesh, const int* triangles, std::size_t count,

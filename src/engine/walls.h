@@ -44,6 +44,11 @@ SurfacePoint closest_on_box(const Vec3& half, const Vec3& p);
 SurfacePoint closest_on_cylinder(double radius, double height, const Vec3& p);
 SurfacePoint closest_on_triangle(const Vec3& a, const Vec3& b, const Vec3& c, const Vec3& p);
 
+/// Closest point on an analytic wall (plane, box, cylinder) to a point in its local frame; the
+/// one place that dispatches on the kind, for the glue's candidates and the exact contacts.
+/// A mesh has no single closest point: see mesh_surface_points.
+SurfacePoint closest_on_analytic_wall(const WallDef& wall, const Vec3& local);
+
 /// The contacts of a sphere (centre `p` in the mesh's local frame, radius r) with the listed
 /// triangles of a mesh wall, nearest first: one per touched face; edge and vertex contacts only
 /// where no face is touched, each distinct closest point once (two triangles share an edge).
