@@ -104,15 +104,19 @@ TEST(Drop, InterruptedRunResumesToTheSameResult) {
   std::filesystem::remove_all(dir);
   const std::string base = std::string(DROP_EXE) + " --preset ci --quiet --cache-dir " +
                            SCEN_TEST_CACHE + " --out " + dir.string();
-  // Start, interrupt after a few seconds (checkpoint every 0.5 s of wall time), resume.
+  // Start, interrupt after its first checkpoint (every 0.2 s of wall time), resume.
   const pid_t pid = fork();
   ASSERT_GE(pid, 0);
   if (pid == 0) {
-    const std::string cmd = base + " --checkpoint-every 0.5";
+    const std::string cmd = base + " --checkpoint-every 0.2";
     execl("/bin/sh", "sh", "-c", ("exec " + cmd).c_str(), static_cast<char*>(nullptr));
     _exit(127);
   }
-  std::this_thread::sleep_for(std::chrono::seconds(4));
+  // Interrupt once the first checkpoint exists (the run is then under way whatever the
+  // machine's speed), a little later so that some frames were written after it.
+  while (!std::filesystem::exists(dir / "drop.ckpt"))
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));
   kill(pid, SIGINT);
   int status = 0;
   waitpid(pid, &status, 0);
