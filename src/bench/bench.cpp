@@ -1,18 +1,35 @@
-// bench: the settle-N case of ../shared/reference/benchmark.md with our laws and with Bullet's
-// default contacts, in one run on one machine, so every figure is a ratio against a baseline
-// measured in the same invocation. It prints figures; it never fails on time.
+// bench: the settle-N case of ../shared/reference/benchmark.md with our laws, with Bullet's
+// default contacts and (when it is installed) in LIGGGHTS, in one run on one machine, so every
+// figure is a ratio against a baseline measured in the same invocation. It prints figures; it
+// never fails on time.
+//
+// Every case runs in a child process of its own (fork; LIGGGHTS by exec), so each case's peak
+// resident memory is its own (the child's VmHWM, or wait4's ru_maxrss for LIGGGHTS) and not
+// the largest of all cases run so far. The parent never starts an OpenMP thread, so the
+// children fork from a process without a thread pool.
 #include <sys/resource.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
 #include <CLI/CLI.hpp>
 #include <chrono>
 #include <cstdio>
+#include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <optional>
+#include <regex>
+#include <sstream>
 
 #include "engine/settle_case.h"
 
 #ifdef _OPENMP
 #include <omp.h>
+#endif
+
+#ifndef SEEDSIM_BENCH_DIR
+#define SEEDSIM_BENCH_DIR "."
 #endif
 
 using namespace seedsim;
@@ -24,22 +41,72 @@ struct Figures {
   std::size_t spheres = 0;
   long steps = 0;
   double seconds = 0.0;
+  /// Mean contacts a sphere has (pair contacts count for both spheres, wall contacts for one),
+  /// over the last 1000 steps.
   double contacts_per_sphere = 0.0;
-  double kinetic_energy = 0.0;
-  double mean_height = 0.0;
+  /// Sphere-sphere contacts per sphere (2 pairs / N), over the last 1000 steps: LIGGGHTS'
+  /// contact/atom counts these only.
+  double coordination = 0.0;
+  double kinetic_energy = 0.0;  ///< translational + rotational (unit: J)
+  double mean_height = 0.0;     ///< (unit: m)
   long long bullet_queries = 0;
   double contact_evaluations = 0.0;  ///< summed over all steps
+  double peak_rss_mb = 0.0;          ///< the case's process (VmHWM / ru_maxrss)
+  double growth_mb = 0.0;            ///< VmHWM minus the resident memory before the world was built
+  bool ok = true;
+  std::string error;
   double sphere_steps_per_second() const { return spheres * static_cast<double>(steps) / seconds; }
 };
 
-double peak_rss_mb() {
-  rusage u{};
-  getrusage(RUSAGE_SELF, &u);
-  return static_cast<double>(u.ru_maxrss) / 1024.0;
+nlohmann::json to_json(const Figures& f) {
+  return {{"name", f.name},
+          {"spheres", f.spheres},
+          {"steps", f.steps},
+          {"seconds", f.seconds},
+          {"contacts_per_sphere", f.contacts_per_sphere},
+          {"coordination", f.coordination},
+          {"kinetic_energy_J", f.kinetic_energy},
+          {"mean_height_m", f.mean_height},
+          {"bullet_queries", f.bullet_queries},
+          {"contact_evaluations", f.contact_evaluations},
+          {"peak_rss_MB", f.peak_rss_mb},
+          {"memory_growth_MB", f.growth_mb},
+          {"ok", f.ok},
+          {"error", f.error}};
+}
+
+Figures from_json(const nlohmann::json& j) {
+  Figures f;
+  f.name = j.at("name");
+  f.spheres = j.at("spheres");
+  f.steps = j.at("steps");
+  f.seconds = j.at("seconds");
+  f.contacts_per_sphere = j.at("contacts_per_sphere");
+  f.coordination = j.at("coordination");
+  f.kinetic_energy = j.at("kinetic_energy_J");
+  f.mean_height = j.at("mean_height_m");
+  f.bullet_queries = j.at("bullet_queries");
+  f.contact_evaluations = j.at("contact_evaluations");
+  f.peak_rss_mb = j.at("peak_rss_MB");
+  f.growth_mb = j.at("memory_growth_MB");
+  f.ok = j.at("ok");
+  f.error = j.at("error");
+  return f;
+}
+
+/// A field of /proc/self/status in MB (VmRSS, VmHWM), 0 if unavailable.
+double proc_status_mb(const std::string& field) {
+  std::ifstream in("/proc/self/status");
+  std::string line;
+  while (std::getline(in, line)) {
+    if (line.rfind(field + ":", 0) == 0) return std::atof(line.c_str() + field.size() + 1) / 1024.0;
+  }
+  return 0.0;
 }
 
 Figures run_case(const SettleCase& c, ContactMode mode, long steps, const std::string& name,
                  double skin, int threads) {
+  const double rss0 = proc_status_mb("VmRSS");
   WorldConfig cfg = settle_config(c, mode);
   cfg.skin = skin;
   cfg.threads = threads;
@@ -50,7 +117,7 @@ Figures run_case(const SettleCase& c, ContactMode mode, long steps, const std::s
   f.name = name;
   f.spheres = w.sphere_count();
   f.steps = steps;
-  double contacts = 0.0;
+  double contacts = 0.0, pairs = 0.0;
   long counted = 0;
   const long report = std::max(1L, steps / 10);
   const auto t0 = std::chrono::steady_clock::now();
@@ -58,19 +125,187 @@ Figures run_case(const SettleCase& c, ContactMode mode, long steps, const std::s
     w.step();
     f.contact_evaluations += static_cast<double>(w.contact_count());
     if (k >= steps - 1000) {
+      std::size_t p = 0;
+      for (const ContactRecord& r : w.contacts()) p += r.key.is_wall() ? 0 : 1;
       contacts += static_cast<double>(w.contact_count());
+      pairs += static_cast<double>(p);
       ++counted;
     }
     if ((k + 1) % report == 0) {
-      std::fprintf(stderr, "\r  %-28s %3ld%%", name.c_str(), 100 * (k + 1) / steps);
+      std::fprintf(stderr, "\r  %-30s %3ld%%", name.c_str(), 100 * (k + 1) / steps);
     }
   }
   f.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   std::fprintf(stderr, "\n");
-  f.contacts_per_sphere = 2.0 * contacts / std::max(1L, counted) / static_cast<double>(f.spheres);
+  const double n = static_cast<double>(f.spheres), m = static_cast<double>(std::max(1L, counted));
+  f.contacts_per_sphere = (contacts + pairs) / m / n;  // a pair counts for both of its spheres
+  f.coordination = 2.0 * pairs / m / n;
   f.kinetic_energy = w.kinetic_energy();
   f.mean_height = mean_height(w);
   f.bullet_queries = w.candidate_rebuilds();
+  f.peak_rss_mb = proc_status_mb("VmHWM");
+  f.growth_mb = f.peak_rss_mb - rss0;
+  return f;
+}
+
+/// Runs `body` in a child process and returns what it wrote to the pipe as JSON.
+template <class Body>
+Figures in_child(const std::string& name, Body body) {
+  std::fflush(stdout);
+  std::fflush(stderr);
+  int fd[2];
+  if (pipe(fd) != 0) throw std::runtime_error("pipe failed");
+  const pid_t pid = fork();
+  if (pid < 0) throw std::runtime_error("fork failed");
+  if (pid == 0) {
+    close(fd[0]);
+    Figures f;
+    try {
+      f = body();
+    } catch (const std::exception& e) {
+      f.name = name;
+      f.ok = false;
+      f.error = e.what();
+    }
+    const std::string s = to_json(f).dump();
+    std::size_t off = 0;
+    while (off < s.size()) {
+      const ssize_t k = write(fd[1], s.data() + off, s.size() - off);
+      if (k <= 0) break;
+      off += static_cast<std::size_t>(k);
+    }
+    close(fd[1]);
+    std::fflush(stderr);
+    _exit(0);
+  }
+  close(fd[1]);
+  std::string s;
+  char buf[4096];
+  for (ssize_t k; (k = read(fd[0], buf, sizeof buf)) > 0;)
+    s.append(buf, static_cast<std::size_t>(k));
+  close(fd[0]);
+  int status = 0;
+  waitpid(pid, &status, 0);
+  if (s.empty()) {
+    Figures f;
+    f.name = name;
+    f.ok = false;
+    f.error = "the case's process died (status " + std::to_string(status) + ")";
+    return f;
+  }
+  return from_json(nlohmann::json::parse(s));
+}
+
+// ---- (e) LIGGGHTS ------------------------------------------------------------------------------
+
+std::optional<std::filesystem::path> find_in_path(const std::string& exe) {
+  if (exe.find('/') != std::string::npos) {
+    if (access(exe.c_str(), X_OK) == 0) return std::filesystem::path(exe);
+    return std::nullopt;
+  }
+  const char* path = std::getenv("PATH");
+  std::stringstream ss(path ? path : "");
+  std::string dir;
+  while (std::getline(ss, dir, ':')) {
+    const std::filesystem::path p = std::filesystem::path(dir) / exe;
+    if (access(p.c_str(), X_OK) == 0) return p;
+  }
+  return std::nullopt;
+}
+
+/// LIGGGHTS' data file of the case's start: the same jittered lattice seedsim builds.
+double write_liggghts_data(const SettleCase& c, const std::filesystem::path& file) {
+  World w(settle_config(c, ContactMode::dem));
+  build_settle_case(w, c);
+  double z_top = 0.0;
+  std::ofstream out(file);
+  out.precision(17);
+  out << "settle-N start, seedsim bench, lattice seed " << c.seed << "\n\n"
+      << w.body_count() << " atoms\n1 atom types\n\n0 0.05 xlo xhi\n0 0.05 ylo yhi\n";
+  for (std::size_t b = 0; b < w.body_count(); ++b)
+    z_top = std::max(z_top, w.position(static_cast<int>(b)).z() + 2e-3);
+  out << "0 " << z_top << " zlo zhi\n\nAtoms\n\n";
+  for (std::size_t b = 0; b < w.body_count(); ++b) {
+    const Vec3& x = w.position(static_cast<int>(b));
+    const double r = w.sphere_radius(w.first_sphere(static_cast<int>(b)));
+    const double density = w.mass(static_cast<int>(b)) / (4.0 / 3.0 * M_PI * r * r * r);
+    out << b + 1 << " 1 " << 2 * r << " " << density << " " << x.x() << " " << x.y() << " " << x.z()
+        << "\n";
+  }
+  return z_top;
+}
+
+Figures run_liggghts(const std::filesystem::path& exe, const std::filesystem::path& script,
+                     const SettleCase& c, long steps, const std::filesystem::path& dir) {
+  Figures f;
+  f.name = "(e) LIGGGHTS 3.8, 1 process";
+  f.steps = steps;
+  f.spheres = static_cast<std::size_t>(484 * c.layers);
+  std::filesystem::create_directories(dir);
+  const std::string tag = std::to_string(c.layers) + "_" + std::to_string(c.seed);
+  const std::filesystem::path data = dir / ("settle_" + tag + ".data");
+  const std::filesystem::path log = dir / ("settle_" + tag + ".log");
+  const double z_top = write_liggghts_data(c, data);
+  // The box is open at the top for the physics; LIGGGHTS needs a finite box, so it reaches
+  // well above the start (spheres only fall).
+  const std::string zhi = std::to_string(2.0 * z_top + 0.01);
+  const std::string steps_s = std::to_string(steps);
+  std::vector<std::string> args{
+      exe.string(), "-in",  script.string(), "-var", "data", data.string(), "-var",    "steps",
+      steps_s,      "-var", "zhi",           zhi,    "-log", log.string(),  "-screen", "none"};
+  std::fflush(stdout);
+  std::fflush(stderr);
+  std::fprintf(stderr, "  %-30s running\n", f.name.c_str());
+  const pid_t pid = fork();
+  if (pid < 0) throw std::runtime_error("fork failed");
+  if (pid == 0) {
+    chdir(dir.c_str());
+    std::vector<char*> argv;
+    for (std::string& a : args) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    execv(argv[0], argv.data());
+    _exit(127);
+  }
+  int status = 0;
+  rusage u{};
+  wait4(pid, &status, 0, &u);
+  f.peak_rss_mb = static_cast<double>(u.ru_maxrss) / 1024.0;
+  std::ifstream in(log);
+  std::string line, last_thermo;
+  bool in_thermo = false, timed = false;
+  const std::regex loop(R"(Loop time of ([0-9.eE+-]+) on \d+ procs for (\d+) steps with (\d+))");
+  while (std::getline(in, line)) {
+    std::smatch m;
+    if (line.find("Step") != std::string::npos && line.find("Atoms") != std::string::npos) {
+      in_thermo = true;
+      continue;
+    }
+    if (std::regex_search(line, m, loop)) {
+      f.seconds = std::stod(m[1]);
+      f.steps = std::stol(m[2]);
+      in_thermo = false;
+      timed = true;
+      continue;
+    }
+    if (in_thermo) last_thermo = line;
+  }
+  if (!timed || !WIFEXITED(status) || WEXITSTATUS(status) != 0) {
+    f.ok = false;
+    f.error = "LIGGGHTS failed (exit status " + std::to_string(status) + "), see " + log.string();
+    return f;
+  }
+  // thermo_style custom step atoms c_ke c_erot c_zm f_cavg (settle.in)
+  std::istringstream th(last_thermo);
+  long step = 0, atoms = 0;
+  double ke = 0, erot = 0, zm = 0, cn = 0;
+  th >> step >> atoms >> ke >> erot >> zm >> cn;
+  if (static_cast<std::size_t>(atoms) != f.spheres) {
+    f.error = "LIGGGHTS lost " + std::to_string(static_cast<long>(f.spheres) - atoms) + " atoms";
+  }
+  f.kinetic_energy = ke + erot;
+  f.mean_height = zm;
+  f.coordination = cn;
+  f.contacts_per_sphere = 0.0;  // wall contacts are not counted by the script
   return f;
 }
 
@@ -80,86 +315,128 @@ int main(int argc, char** argv) {
   CLI::App app{
       "bench: the settle-N case of benchmark.md, in one run: (a) the per-step Bullet path, "
       "(b) the neighbour-list (skin) path on one thread, (c) the skin path on all cores, "
-      "(d) Bullet's default contacts, with Hertz-Mindlin, and the skin path with EEPA. Prints "
-      "sphere-steps per second with ratios against (a), contacts per sphere, Bullet queries, "
-      "cost per sphere-step and per contact, final kinetic energy and mean height."};
+      "(d) Bullet's default contacts, with Hertz-Mindlin, the skin path with EEPA, and (e) "
+      "LIGGGHTS when it is installed. Prints sphere-steps per second with ratios against the "
+      "first case, contacts per sphere, Bullet queries, cost per sphere-step and per contact, "
+      "peak memory per case, final kinetic energy and mean height."};
   std::vector<int> layer_list{2};
-  long steps = 20000;
-  std::string json_path;
-  bool skip_bullet = false, skip_per_step = false;
+  long steps = 20000, per_step_steps = 0, bullet_steps = 0;
+  std::string json_path, liggghts_exe = "liggghts";
+  std::string liggghts_script = std::string(SEEDSIM_BENCH_DIR) + "/liggghts/settle.in";
+  std::string work_dir = (std::filesystem::temp_directory_path() / "seedsim_bench").string();
+  bool skip_bullet = false, skip_per_step = false, skip_liggghts = false, skip_threads = false;
   bool eepa = true;
   double skin = 0.4;
+  std::vector<std::uint64_t> seeds{SettleCase{}.seed};
   app.add_option("--layers", layer_list,
                  "lattice layers, one or more: 2 = settle-1k, 22 = settle-10k, 103 = settle-50k")
       ->check(CLI::Range(1, 200))
       ->delimiter(',');
   app.add_option("--steps", steps, "time steps of 1e-5 s (benchmark: 20000)")
       ->check(CLI::PositiveNumber);
+  app.add_option("--per-step-steps", per_step_steps,
+                 "steps of the per-step path (a) when fewer than --steps (0: --steps)");
+  app.add_option("--bullet-steps", bullet_steps,
+                 "steps of Bullet's default contacts (d) when fewer than --steps (0: --steps); "
+                 "its rate is then that of the first steps, while the spheres fall");
   app.add_option("--skin", skin, "neighbour-list skin as a fraction of the sphere radius")
       ->check(CLI::PositiveNumber);
+  app.add_option("--seeds", seeds, "lattice jitter seeds, one or more (cross-check scatter)")
+      ->delimiter(',');
   app.add_option("--json", json_path, "also write the figures to this JSON file");
+  app.add_option("--liggghts", liggghts_exe, "LIGGGHTS executable (name in PATH or a path)");
+  app.add_option("--liggghts-script", liggghts_script, "LIGGGHTS input script of the case");
+  app.add_option("--work-dir", work_dir, "where LIGGGHTS' data files and logs go");
   app.add_flag("--no-bullet", skip_bullet, "skip Bullet's default contacts (d)");
   app.add_flag("--no-per-step", skip_per_step, "skip the per-step Bullet path (a)");
+  app.add_flag("--no-threads", skip_threads, "skip the skin path on all cores (c)");
+  app.add_flag("--no-liggghts", skip_liggghts, "skip LIGGGHTS (e) even when installed");
   app.add_flag("--eepa,!--no-eepa", eepa,
                "also run EEPA (plasticity 0.5, surface energy 0.5 J/m^2) on the skin path");
   CLI11_PARSE(app, argc, argv);
+  if (per_step_steps <= 0) per_step_steps = steps;
+  if (bullet_steps <= 0) bullet_steps = steps;
 
   int cores = 1;
 #ifdef _OPENMP
-  cores = omp_get_max_threads();
+  cores = omp_get_num_procs();
+  if (const char* env = std::getenv("OMP_NUM_THREADS")) cores = std::max(1, std::atoi(env));
 #endif
+  std::optional<std::filesystem::path> liggghts;
+  if (!skip_liggghts) liggghts = find_in_path(liggghts_exe);
+  if (!skip_liggghts && !liggghts) {
+    std::printf("(e) LIGGGHTS: '%s' not found, case skipped (apt-get install liggghts)\n",
+                liggghts_exe.c_str());
+  }
   nlohmann::json j;
+  j["lattice_seeds"] = seeds;
+  j["cores"] = cores;
   for (int layers : layer_list) {
-    SettleCase c;
-    c.layers = layers;
-    std::printf("\nsettle-N: %d layers (%d spheres), %ld steps of %.1e s, lattice seed %llu\n",
-                layers, 484 * layers, steps, c.dt, static_cast<unsigned long long>(c.seed));
-    std::vector<Figures> all;
-    if (!skip_per_step) {
-      all.push_back(run_case(c, ContactMode::dem, steps, "(a) per-step Bullet path", 0.0, 1));
-    }
-    all.push_back(run_case(c, ContactMode::dem, steps, "(b) skin path, 1 thread", skin, 1));
-    if (cores > 1) {
-      all.push_back(run_case(c, ContactMode::dem, steps,
-                             "(c) skin path, " + std::to_string(cores) + " threads", skin, cores));
-    }
-    if (!skip_bullet) {
-      all.push_back(run_case(c, ContactMode::bullet, steps, "(d) Bullet default contacts", 0.0, 1));
-    }
-    if (eepa) {
-      SettleCase e = c;
-      e.normal = law::NormalModel::eepa;
-      all.push_back(run_case(e, ContactMode::dem, steps, "EEPA, skin path, 1 thread", skin, 1));
-    }
-    std::printf("%-30s %10s %13s %7s %9s %9s %10s %10s %10s %8s\n", "case", "seconds",
-                "sphere-step/s", "ratio", "contact/s", "queries", "ns/sph-st", "ns/contact",
-                "KE (J)", "z (mm)");
-    for (const Figures& f : all) {
-      const double sps = f.sphere_steps_per_second();
-      std::printf("%-30s %10.3f %13.4g %7.2f %9.3f %9lld %10.1f %10.1f %10.3e %8.4f\n",
-                  f.name.c_str(), f.seconds, sps, sps / all[0].sphere_steps_per_second(),
-                  f.contacts_per_sphere, f.bullet_queries, 1e9 / sps,
-                  1e9 * f.seconds / std::max(1.0, f.contact_evaluations), f.kinetic_energy,
-                  f.mean_height * 1e3);
-      j["cases"].push_back(
-          {{"layers", layers},
-           {"name", f.name},
-           {"spheres", f.spheres},
-           {"steps", f.steps},
-           {"seconds", f.seconds},
-           {"sphere_steps_per_second", sps},
-           {"ratio_to_first", sps / all[0].sphere_steps_per_second()},
-           {"contacts_per_sphere", f.contacts_per_sphere},
-           {"bullet_queries", f.bullet_queries},
-           {"ns_per_sphere_step", 1e9 / sps},
-           {"ns_per_contact_evaluation", 1e9 * f.seconds / std::max(1.0, f.contact_evaluations)},
-           {"kinetic_energy_J", f.kinetic_energy},
-           {"mean_height_m", f.mean_height}});
+    for (std::uint64_t seed : seeds) {
+      SettleCase c;
+      c.layers = layers;
+      c.seed = seed;
+      std::printf("\nsettle-N: %d layers (%d spheres), %ld steps of %.1e s, lattice seed %llu\n",
+                  layers, 484 * layers, steps, c.dt, static_cast<unsigned long long>(c.seed));
+      std::vector<Figures> all;
+      auto dem = [&](ContactMode mode, long n, const std::string& name, double sk, int threads,
+                     const SettleCase& sc) {
+        all.push_back(in_child(name, [&] { return run_case(sc, mode, n, name, sk, threads); }));
+      };
+      if (!skip_per_step)
+        dem(ContactMode::dem, per_step_steps, "(a) per-step Bullet path", 0.0, 1, c);
+      dem(ContactMode::dem, steps, "(b) skin path, 1 thread", skin, 1, c);
+      if (cores > 1 && !skip_threads) {
+        dem(ContactMode::dem, steps, "(c) skin path, " + std::to_string(cores) + " threads", skin,
+            cores, c);
+      }
+      if (!skip_bullet) {
+        dem(ContactMode::bullet, bullet_steps, "(d) Bullet default contacts", 0.0, 1, c);
+      }
+      if (eepa) {
+        SettleCase e = c;
+        e.normal = law::NormalModel::eepa;
+        dem(ContactMode::dem, steps, "EEPA, skin path, 1 thread", skin, 1, e);
+      }
+      if (liggghts) all.push_back(run_liggghts(*liggghts, liggghts_script, c, steps, work_dir));
+
+      std::printf("%-30s %8s %8s %10s %6s %7s %6s %8s %9s %9s %10s %8s %7s %6s\n", "case", "steps",
+                  "seconds", "sph-step/s", "ratio", "cont/sph", "coord", "queries", "ns/sph-st",
+                  "ns/contact", "KE (J)", "z (mm)", "MB", "B/sph");
+      const double base = all.empty() ? 1.0 : all[0].sphere_steps_per_second();
+      for (const Figures& f : all) {
+        if (!f.ok) {
+          std::printf("%-30s failed: %s\n", f.name.c_str(), f.error.c_str());
+          j["cases"].push_back(to_json(f));
+          continue;
+        }
+        const double sps = f.sphere_steps_per_second();
+        const double ns_contact =
+            f.contact_evaluations > 0 ? 1e9 * f.seconds / f.contact_evaluations : 0.0;
+        const double bytes_per_sphere = f.growth_mb * 1048576.0 / static_cast<double>(f.spheres);
+        std::printf(
+            "%-30s %8ld %8.2f %10.4g %6.2f %7.3f %6.3f %8lld %9.1f %9.1f %10.3e %8.4f %7.1f "
+            "%6.0f\n",
+            f.name.c_str(), f.steps, f.seconds, sps, sps / base, f.contacts_per_sphere,
+            f.coordination, f.bullet_queries, 1e9 / sps, ns_contact, f.kinetic_energy,
+            f.mean_height * 1e3, f.peak_rss_mb, bytes_per_sphere);
+        if (!f.error.empty()) std::printf("%-30s note: %s\n", "", f.error.c_str());
+        nlohmann::json jc = to_json(f);
+        jc["layers"] = layers;
+        jc["seed"] = seed;
+        jc["sphere_steps_per_second"] = sps;
+        jc["ratio_to_first"] = sps / base;
+        jc["ns_per_sphere_step"] = 1e9 / sps;
+        jc["ns_per_contact_evaluation"] = ns_contact;
+        jc["bytes_per_sphere"] = bytes_per_sphere;
+        j["cases"].push_back(jc);
+      }
     }
   }
-  std::printf("peak resident memory: %.1f MB\n", peak_rss_mb());
-  j["peak_rss_MB"] = peak_rss_mb();
-  j["lattice_seed"] = SettleCase{}.seed;
+  std::printf(
+      "\ncont/sph: contacts per sphere (walls included), coord: sphere-sphere contacts per "
+      "sphere, both over the last 1000 steps; MB: the case's peak resident memory; B/sph: its "
+      "growth over the process before the world was built, per sphere\n");
   if (!json_path.empty()) std::ofstream(json_path) << j.dump(2) << "\n";
   return 0;
 }
