@@ -7,3 +7,6 @@ foreach(_sub io engine calibration bench)
     add_subdirectory(${_sub})
   endif()
 endforeach()
+if(NOT "diagnosis" IN_LIST SEEDSIM_SKIP)
+  add_subdirectory(diagnosis)  # issue 6: diagnose and synthesize
+endif()

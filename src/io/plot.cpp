@@ -185,6 +185,27 @@ void draw_plot(cairo_t* cr, const PlotSpec& spec, double width, double height) {
   auto px = [&](double v) { return b.x0 + (v - ax.lo) / (ax.hi - ax.lo) * (b.x1 - b.x0); };
   auto py = [&](double v) { return b.y1 - (v - ay.lo) / (ay.hi - ay.lo) * (b.y1 - b.y0); };
 
+  // Bands (phases) behind the grid: alternating pale greys, a highlighted one in pale red.
+  for (std::size_t k = 0; k < spec.bands.size(); ++k) {
+    const Band& band = spec.bands[k];
+    if (!ax.usable(band.lo) || !ax.usable(band.hi)) continue;
+    const double x0 = std::clamp(px(ax.to_axis(std::min(band.lo, band.hi))), b.x0, b.x1);
+    const double x1 = std::clamp(px(ax.to_axis(std::max(band.lo, band.hi))), b.x0, b.x1);
+    if (band.highlight)
+      cairo_set_source_rgb(cr, 1.0, 0.85, 0.85);
+    else if (k % 2 == 0)
+      cairo_set_source_rgb(cr, 0.93, 0.95, 0.98);
+    else
+      cairo_set_source_rgb(cr, 0.97, 0.96, 0.92);
+    cairo_rectangle(cr, x0, b.y0, x1 - x0, b.y1 - b.y0);
+    cairo_fill(cr);
+    cairo_set_source_rgb(cr, 0.35, 0.35, 0.35);
+    p.font(f_tick * 0.85);
+    if (!band.label.empty() && x1 - x0 > p.text_width(band.label) * 0.5)
+      p.text(band.label, 0.5 * (x0 + x1), b.y0 + 4 * u + (k % 2) * f_tick, 0.5, 0);
+  }
+  p.font(f_tick);
+
   // Grid and ticks.
   cairo_set_line_width(cr, std::max(1.0, u));
   for (const auto& t : xt) {

@@ -17,9 +17,18 @@ struct Series {
   Style style = Style::Line;
 };
 
+/// A shaded x interval drawn behind the series (a phase of an experiment), its label at the top
+/// of the plot box; `highlight` draws it in a warning colour (a located mismatch).
+struct Band {
+  double lo = 0, hi = 0;  ///< in x-axis units
+  std::string label;
+  bool highlight = false;
+};
+
 struct PlotSpec {
   std::string title, x_label, y_label;  ///< labels carry their units: "time (s)"
   std::vector<Series> series;
+  std::vector<Band> bands;                                    ///< optional, drawn behind the grid
   std::optional<std::pair<double, double>> x_range, y_range;  ///< default: from the data
   bool log_x = false, log_y = false;  ///< non-positive values are skipped on a log axis
   int width = 1000, height = 700;     ///< (unit: px)

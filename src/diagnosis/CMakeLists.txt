@@ -1,0 +1,29 @@
+# seedsim_diagnosis: recording-set reader, reduced single-contact model, mechanism catalogue,
+# features, statistics, the diagnosis pipeline and its report (issue 6). Depends on the contact
+# laws and seedsim_io (CSV, PNG), not on Bullet.
+add_library(seedsim_diagnosis STATIC
+  recording_set.cpp
+  reduced_model.cpp
+  mechanisms.cpp
+  features.cpp
+  stats.cpp
+  diagnose.cpp
+  synthesize.cpp
+  report.cpp)
+target_include_directories(seedsim_diagnosis PUBLIC ${PROJECT_SOURCE_DIR}/src)
+target_link_libraries(seedsim_diagnosis
+  PUBLIC seedsim_common seedsim_laws seedsim_io Eigen3::Eigen nlohmann_json::nlohmann_json
+  PRIVATE seedsim_options tomlplusplus::tomlplusplus Boost::headers NLopt::nlopt)
+# GCC 12 false -Wrestrict in libstdc++'s string operator+ (GCC bug 105329), as in src/io.
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
+  target_compile_options(seedsim_diagnosis PRIVATE -Wno-restrict)
+endif()
+
+add_executable(diagnose diagnose_main.cpp)
+target_link_libraries(diagnose PRIVATE seedsim_diagnosis seedsim_options CLI11::CLI11)
+add_executable(synthesize synthesize_main.cpp)
+target_link_libraries(synthesize PRIVATE seedsim_diagnosis seedsim_options CLI11::CLI11)
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
+  target_compile_options(diagnose PRIVATE -Wno-restrict)
+  target_compile_options(synthesize PRIVATE -Wno-restrict)
+endif()

@@ -1,0 +1,140 @@
+#pragma once
+// The diagnosis pipeline (issue 6; design in ../shared/reference/diagnosis.md section 3):
+//   0. features and their noise from the recordings (features.h),
+//   1. fit the user's model (baseline parameters + the mechanisms it switches on), bounded and
+//      derivative-free (NLopt BOBYQA, several starts),
+//   2. Locate: a chi-square statistic per condition and phase, Holm-adjusted,
+//   3. Name: for every mechanism not yet on, its signature at the null, the part of it the
+//      fitted parameters can imitate (kappa, compensation), a one-sided score test and the
+//      smallest effect this data could detect, per phase and per experiment,
+//   4. Model it: refit with each screened candidate; accept one only if (a) the likelihood-ratio
+//      test against the boundary mixture (chi-bar-square) passes Holm at alpha, (b) the AICc or
+//      BIC with the effective n (the number of features) improves by 4 or 6, (c) the held-out
+//      replicates fit better with a bootstrap interval above zero, and (d) the fitted value is
+//      not pinned at its range limit; add the best accepted one and repeat until nothing is
+//      accepted.
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "diagnosis/features.h"
+#include "diagnosis/mechanisms.h"
+
+namespace seedsim::diag {
+
+/// A model: parameter values and the mechanisms switched on (their parameters are fitted).
+struct Model {
+  ModelParams params;
+  std::vector<std::string> on;
+};
+
+/// Reads model.toml: [model] with effective_modulus, restitution, static_friction (start
+/// values) and any mechanism parameter, and `mechanisms = [...]` switched on. Throws
+/// seedsim::InputError naming the file and line (unknown key, value outside its range).
+Model read_model(const std::filesystem::path& file);
+
+struct DiagnoseOptions {
+  double alpha = 0.01;         ///< acceptance level of the likelihood-ratio test (Holm)
+  double alpha_screen = 0.05;  ///< screening level of the score test (Holm)
+  double power = 0.8;          ///< for the smallest detectable effect
+  int max_candidates = 3;      ///< refitted per round
+  int starts = 4;              ///< optimiser starts per fit
+  int max_evaluations = 400;   ///< per start
+  unsigned seed = 1;           ///< starts and bootstrap
+  std::function<void(const std::string&)> progress;  ///< one line per step; may be empty
+};
+
+struct Fit {
+  Model model;
+  std::vector<std::string> free;            ///< fitted parameter names
+  std::vector<double> value, ci_lo, ci_hi;  ///< per free parameter (Wald, 95 %)
+  std::vector<double> sim;                  ///< simulated features
+  double chi2 = 0;                          ///< fitted features
+  double chi2_holdout = 0;                  ///< held-out features
+  int n_fit = 0, n_holdout = 0;
+  double condition_number = 0;  ///< of the Fisher information (normalised parameters)
+  long evaluations = 0;
+};
+
+struct PhaseStat {
+  std::string condition, phase;
+  Kind kind = Kind::compression;
+  int n = 0;
+  double chi2 = 0, dof = 0, p = 1, p_holm = 1;
+  double mean_z = 0;  ///< mean signed residual (observed - simulated) / sigma
+  double mean_residual = 0;
+  std::string unit, window_unit;
+  double window_lo = 0, window_hi = 0;
+  bool flagged = false;
+};
+
+struct Compensation {
+  std::string parameter, unit;
+  double shift = 0;  ///< per the candidate's one-step estimate (unit: the parameter's)
+};
+
+struct KindConcealment {
+  Kind kind;
+  double kappa = 1;         ///< within this experiment alone
+  std::string absorbed_by;  ///< the baseline parameter that imitates it most
+};
+
+struct Candidate {
+  std::string name, parameter, unit;
+  double null_value = 0;
+  double z = 0, p = 1, p_holm = 1;
+  double kappa = 1;            ///< share of the signature the fitted parameters cannot imitate
+  double estimate = 0;         ///< one-step estimate of phi from the score
+  double mde = 0;              ///< smallest detectable effect (alpha, power)
+  std::string evidence_phase;  ///< "condition / phase" with the largest share of z
+  std::string reveal_phase;    ///< "condition / phase" with the largest unmimicable signature
+  std::vector<std::pair<std::string, double>> phase_z;
+  std::vector<Compensation> compensation;
+  std::vector<KindConcealment> by_kind;
+  bool screened = false;  ///< refitted
+  std::string skipped;    ///< why not tested (e.g. needs plasticity)
+};
+
+struct Refit {
+  std::string name;
+  Fit fit;
+  double phi = 0, phi_lo = 0, phi_hi = 0;
+  double lrt = 0, p = 1, p_holm = 1;
+  double d_aicc = 0, d_bic = 0;
+  double holdout_gain = 0, holdout_lo = 0, holdout_hi = 0;  ///< chi2 base - chi2 new, 95 % CI
+  bool holdout_available = false;
+  bool pinned = false;
+  bool accepted = false;
+  std::vector<std::string> reasons;  ///< one per failed criterion
+};
+
+struct Round {
+  Fit base;
+  std::vector<PhaseStat> phases;
+  std::vector<Candidate> candidates;
+  std::vector<Refit> refits;
+  std::string accepted;  ///< empty: nothing accepted this round
+};
+
+struct Diagnosis {
+  FeatureSet features;
+  Model initial;
+  std::vector<Round> rounds;
+  Fit final_fit;
+  std::vector<PhaseStat> final_phases;
+  std::vector<std::string> accepted;
+  std::vector<std::string> concealment;  ///< sentences: where a mechanism hides, what reveals it
+  std::string verdict;
+  DiagnoseOptions options;
+  double seconds = 0;
+};
+
+/// Fits the model's free parameters to the fitted features. `start` (optional) overrides the
+/// start of the first optimiser run.
+Fit fit_model(const FeatureSet& fs, const Model& m, const DiagnoseOptions& o,
+              const ModelParams* start = nullptr);
+
+/// Runs the whole pipeline.
+Diagnosis diagnose(FeatureSet fs, const Model& initial, const DiagnoseOptions& o);
+
+}  // namespace seedsim::diag

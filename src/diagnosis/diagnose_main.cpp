@@ -1,0 +1,71 @@
+// diagnose: where does the simulation disagree with a recording set, which physics is missing,
+// what is it worth once added, and how much better is the fit on held-out recordings.
+#include <CLI/CLI.hpp>
+#include <chrono>
+#include <cstdio>
+#include <iostream>
+
+#include "common/error.h"
+#include "diagnosis/diagnose.h"
+#include "diagnosis/report.h"
+
+int main(int argc, char** argv) {
+  using namespace seedsim;
+  CLI::App app{
+      "diagnose: locate where the model and a recording set (../shared/recordings/FORMAT.md) "
+      "differ, name the missing physics from the catalogue (normal_adhesion, plasticity, "
+      "rolling_resistance, tangential_stiffness, rate_dependent_damping, air_drag), refit with "
+      "it, and test it (boundary-aware likelihood ratio, AICc/BIC with the effective n, held-out "
+      "replicates). Writes diagnosis.json, diagnosis.md and overlay PNGs; prints the verdict."};
+  std::string recordings, model_file, out = "diagnosis_out", holdout = "replicates";
+  diag::DiagnoseOptions opt;
+  app.add_option("recordings", recordings, "recording set folder (with experiment.toml)")
+      ->required();
+  app.add_option("--model", model_file,
+                 "model.toml: [model] start values and `mechanisms = [...]` switched on "
+                 "(default: <recordings>/../model.toml)");
+  app.add_option("--out", out, "report folder")->capture_default_str();
+  app.add_option("--holdout", holdout, "replicates (last replicate of each condition) or none")
+      ->check(CLI::IsMember({"replicates", "none"}))
+      ->capture_default_str();
+  app.add_option("--alpha", opt.alpha, "acceptance level (likelihood ratio, Holm)")
+      ->capture_default_str();
+  app.add_option("--starts", opt.starts, "optimiser starts per fit")->capture_default_str();
+  app.add_option("--seed", opt.seed, "seed of the optimiser starts and the bootstrap")
+      ->capture_default_str();
+  bool quiet = false;
+  app.add_flag("--quiet", quiet, "no progress lines");
+  CLI11_PARSE(app, argc, argv);
+  try {
+    const std::filesystem::path rec_dir(recordings);
+    std::filesystem::path mf = model_file.empty() ? rec_dir.parent_path() / "model.toml"
+                                                  : std::filesystem::path(model_file);
+    if (!std::filesystem::exists(mf)) throw InputError(mf, "model file not found (give --model)");
+    const diag::Model model = diag::read_model(mf);
+    const auto t0 = std::chrono::steady_clock::now();
+    if (!quiet)
+      opt.progress = [t0](const std::string& s) {
+        const double t =
+            std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        std::fprintf(stderr, "[%6.1f s] %s\n", t, s.c_str());
+      };
+    const diag::RecordingSet set = diag::read_recording_set(rec_dir);
+    diag::FeatureSet fs = diag::build_features(
+        set, holdout == "none" ? diag::Holdout::none : diag::Holdout::replicates);
+    if (!quiet)
+      std::fprintf(stderr, "read %zu recordings: %zu conditions, %zu features\n",
+                   set.recordings.size(), fs.conditions.size(), fs.features.size());
+    const diag::Diagnosis d = diag::diagnose(std::move(fs), model, opt);
+    diag::write_report(d, out);
+    std::cout << d.verdict << "\n";
+    for (const std::string& s : d.concealment) std::cout << "  " << s << "\n";
+    std::cout << "report: " << (std::filesystem::path(out) / "diagnosis.md").string() << "\n";
+    return 0;
+  } catch (const InputError& e) {
+    std::cerr << "diagnose: " << e.what() << "\n";
+    return 2;
+  } catch (const std::exception& e) {
+    std::cerr << "diagnose: " << e.what() << "\n";
+    return 1;
+  }
+}

@@ -1,0 +1,556 @@
+#include "diagnosis/features.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <map>
+#include <numeric>
+#include <sstream>
+
+#include "common/error.h"
+#include "io/csv.h"
+
+namespace seedsim::diag {
+
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+double median(std::vector<double> v) {
+  if (v.empty()) return kNaN;
+  const std::size_t k = v.size() / 2;
+  std::nth_element(v.begin(), v.begin() + static_cast<long>(k), v.end());
+  double m = v[k];
+  if (v.size() % 2 == 0) {
+    m = 0.5 * (m + *std::max_element(v.begin(), v.begin() + static_cast<long>(k)));
+  }
+  return m;
+}
+
+double mad_sigma(const std::vector<double>& v) {
+  const double m = median(v);
+  std::vector<double> d;
+  for (double x : v) d.push_back(std::abs(x - m));
+  return 1.4826 * median(d);
+}
+
+std::string mm(double metres) {
+  std::ostringstream s;
+  s.precision(3);
+  s << metres * 1e3;
+  return s.str();
+}
+
+// ---- compression --------------------------------------------------------------------------
+
+const std::vector<double> kLoadLevels = {0.2, 0.4, 0.6, 0.8, 0.95};
+const std::vector<double> kUnloadLevels = {0.95, 0.9, 0.85, 0.8, 0.75, 0.7, 0.65, 0.6,
+                                           0.55, 0.5, 0.4,  0.3, 0.2,  0.1, 0.05};
+constexpr double kHalfWindow = 0.025;     // of the depth
+constexpr double kDetachedBelow = -5e-5;  // m: detached once the probe is this far above touch
+
+struct CompressionValues {
+  std::vector<double> v;           // loading levels, unloading levels, detached
+  std::vector<int> samples;        // samples averaged per feature
+  std::vector<double> t_lo, t_hi;  // time windows
+  double offset = 0, noise = 0;
+};
+
+CompressionValues compression_values(const std::vector<double>& t, const std::vector<double>& d,
+                                     const std::vector<double>& f, double depth, bool measure,
+                                     const std::filesystem::path& file) {
+  CompressionValues out;
+  const std::size_t i_max =
+      static_cast<std::size_t>(std::max_element(d.begin(), d.end()) - d.begin());
+  if (d[i_max] <= 0.0)
+    throw InputError(file, "compression recording never passes first touch (displacement <= 0)");
+  if (measure) {
+    std::vector<double> pre;
+    for (std::size_t i = 0; i < i_max; ++i)
+      if (d[i] < -2e-5) pre.push_back(f[i]);
+    if (pre.size() < 5)
+      for (std::size_t i = i_max; i < d.size(); ++i)
+        if (d[i] < 2.0 * kDetachedBelow) pre.push_back(f[i]);
+    if (pre.size() >= 5) {
+      out.offset = median(pre);
+      out.noise = mad_sigma(pre);
+    }
+  }
+  auto window = [&](std::size_t a, std::size_t b, double lo, double hi) {
+    double sum = 0, tl = kNaN, th = kNaN;
+    int n = 0;
+    std::size_t nearest = a;
+    double best = std::numeric_limits<double>::infinity();
+    const double mid = 0.5 * (lo + hi);
+    for (std::size_t i = a; i < b; ++i) {
+      if (std::abs(d[i] - mid) < best) {
+        best = std::abs(d[i] - mid);
+        nearest = i;
+      }
+      if (d[i] < lo || d[i] > hi) continue;
+      sum += f[i] - out.offset;
+      if (n == 0) tl = t[i];
+      th = t[i];
+      ++n;
+    }
+    if (n == 0 && b > a) {
+      sum = f[nearest] - out.offset;
+      tl = th = t[nearest];
+      n = 1;
+    }
+    out.v.push_back(n > 0 ? sum / n : kNaN);
+    out.samples.push_back(std::max(n, 1));
+    out.t_lo.push_back(std::min(tl, th));
+    out.t_hi.push_back(std::max(tl, th));
+  };
+  const double w = kHalfWindow * depth;
+  for (double l : kLoadLevels) window(0, i_max, l * depth - w, l * depth + w);
+  for (double l : kUnloadLevels) window(i_max + 1, d.size(), l * depth - w, l * depth + w);
+  window(i_max + 1, d.size(), -1.0, kDetachedBelow);
+  return out;
+}
+
+// ---- drop ---------------------------------------------------------------------------------
+
+struct DropValues {
+  double z_rest = 0, sigma_px = 0;
+  double accel = kNaN, t_impact = kNaN, x_impact = kNaN, vx0 = 0, roll = kNaN;
+  std::vector<double> apex, run_lo, run_hi;
+  int frames_first = 0;
+};
+
+/// Least squares z = a + b t + c t^2.
+bool parabola(const std::vector<double>& t, const std::vector<double>& z, double& a, double& b,
+              double& c) {
+  const std::size_t n = t.size();
+  if (n < 3) return false;
+  const double t0 = t.front();
+  double s[5] = {0, 0, 0, 0, 0}, r[3] = {0, 0, 0};
+  for (std::size_t i = 0; i < n; ++i) {
+    const double u = t[i] - t0;
+    double p = 1.0;
+    for (int k = 0; k < 5; ++k) {
+      if (k < 3) r[k] += p * z[i];
+      s[k] += p;
+      p *= u;
+    }
+  }
+  // 3x3 normal equations by Cramer's rule
+  const double m[3][3] = {{s[0], s[1], s[2]}, {s[1], s[2], s[3]}, {s[2], s[3], s[4]}};
+  auto det3 = [](const double q[3][3]) {
+    return q[0][0] * (q[1][1] * q[2][2] - q[1][2] * q[2][1]) -
+           q[0][1] * (q[1][0] * q[2][2] - q[1][2] * q[2][0]) +
+           q[0][2] * (q[1][0] * q[2][1] - q[1][1] * q[2][0]);
+  };
+  const double det = det3(m);
+  if (std::abs(det) < 1e-300) return false;
+  double coef[3];
+  for (int k = 0; k < 3; ++k) {
+    double q[3][3];
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j) q[i][j] = j == k ? r[i] : m[i][j];
+    coef[k] = det3(q) / det;
+  }
+  // back from u = t - t0
+  c = coef[2];
+  b = coef[1] - 2.0 * coef[2] * t0;
+  a = coef[0] - coef[1] * t0 + coef[2] * t0 * t0;
+  return true;
+}
+
+/// z_rest < 0 means: estimate it (and the pixel noise) from the last tenth of the frames.
+DropValues drop_values(const std::vector<double>& t, const std::vector<double>& x,
+                       const std::vector<double>& z, double threshold, double z_rest_given,
+                       const std::filesystem::path& file) {
+  DropValues out;
+  const std::size_t n = t.size();
+  const std::size_t tail = std::max<std::size_t>(n / 10, 3);
+  if (n < 20) throw InputError(file, "drop recording has fewer than 20 frames");
+  std::vector<double> zt(z.end() - static_cast<long>(tail), z.end());
+  std::vector<double> xt(x.end() - static_cast<long>(tail), x.end());
+  out.z_rest = z_rest_given >= 0 ? z_rest_given : median(zt);
+  double step = std::numeric_limits<double>::infinity();
+  for (std::size_t i = 1; i < zt.size(); ++i)
+    if (zt[i] != zt[i - 1]) step = std::min(step, std::abs(zt[i] - zt[i - 1]));
+  out.sigma_px = std::max(mad_sigma(zt), std::isfinite(step) ? step / std::sqrt(12.0) : 1e-6);
+  const double th = out.z_rest + threshold;
+  // Frames in flight: above the threshold and not the vertex of an impact. A fast impact can
+  // fall between two frames (the seed is near the soil for about 2 ms at 1 m/s, a frame is
+  // 2 ms at 500 Hz), so a sharp V of the track (falling and rising by more than 3 pixel-noise
+  // SDs, low relative to the flight so far) ends a flight too. Near an apex the track is flat,
+  // so noise does not make such a V there.
+  std::vector<char> flight(n, 0);
+  double run_max = z[0];
+  for (std::size_t i = 0; i < n; ++i) {
+    bool impact = z[i] <= th;
+    if (!impact && i > 0 && i + 1 < n) {
+      const double drop = z[i - 1] - z[i], rise = z[i + 1] - z[i];
+      impact = drop > 3.0 * out.sigma_px && rise > 3.0 * out.sigma_px &&
+               z[i] - out.z_rest < 0.3 * (run_max - out.z_rest);
+    }
+    flight[i] = !impact;
+    run_max = impact ? z[i] : std::max(run_max, z[i]);
+  }
+  std::vector<std::pair<std::size_t, std::size_t>> runs;
+  for (std::size_t i = 0; i < n;) {
+    if (!flight[i]) {
+      ++i;
+      continue;
+    }
+    std::size_t j = i;
+    while (j < n && flight[j]) ++j;
+    runs.push_back({i, j});
+    i = j;
+  }
+  if (runs.empty() || runs[0].first != 0)
+    throw InputError(file, "drop recording: the first frame is not above the soil (release)");
+  if (runs[0].second >= n) throw InputError(file, "drop recording: the seed never lands");
+  {
+    const auto [a0, b0] = runs[0];
+    std::vector<double> tt(t.begin() + static_cast<long>(a0), t.begin() + static_cast<long>(b0));
+    std::vector<double> zz(z.begin() + static_cast<long>(a0), z.begin() + static_cast<long>(b0));
+    double a, b, c;
+    if (!parabola(tt, zz, a, b, c) || !(c < 0))
+      throw InputError(file, "drop recording: the first flight is not a fall");
+    out.accel = 2.0 * c;
+    const double disc = b * b - 4.0 * c * (a - out.z_rest);
+    out.t_impact = (-b - std::sqrt(std::max(disc, 0.0))) / (2.0 * c);
+    // x = x0 + vx t over the first flight
+    double st = 0, sx = 0, stt = 0, stx = 0;
+    for (std::size_t i = a0; i < b0; ++i) {
+      st += t[i];
+      sx += x[i];
+      stt += t[i] * t[i];
+      stx += t[i] * x[i];
+    }
+    const double m = static_cast<double>(b0 - a0);
+    const double den = m * stt - st * st;
+    out.vx0 = std::abs(den) > 0 ? (m * stx - st * sx) / den : 0.0;
+    out.x_impact = (sx - out.vx0 * st) / m + out.vx0 * out.t_impact;
+    out.roll = median(xt) - out.x_impact;
+    out.frames_first = static_cast<int>(b0 - a0);
+  }
+  for (std::size_t k = 1; k < runs.size(); ++k) {
+    const auto [a0, b0] = runs[k];
+    double apex =
+        *std::max_element(z.begin() + static_cast<long>(a0), z.begin() + static_cast<long>(b0));
+    if (b0 - a0 >= 5) {
+      std::vector<double> tt(t.begin() + static_cast<long>(a0), t.begin() + static_cast<long>(b0));
+      std::vector<double> zz(z.begin() + static_cast<long>(a0), z.begin() + static_cast<long>(b0));
+      double a, b, c;
+      if (parabola(tt, zz, a, b, c) && c < 0) {
+        const double tv = -b / (2.0 * c);
+        if (tv > tt.front() && tv < tt.back()) apex = a + b * tv + c * tv * tv;
+      }
+    }
+    out.apex.push_back(apex - out.z_rest);
+    out.run_lo.push_back(t[a0]);
+    out.run_hi.push_back(t[b0 - 1]);
+  }
+  return out;
+}
+
+/// Shrinks each feature's replicate variance towards the pooled relative scatter of its group
+/// (condition + phase) and applies the floor; writes sigma_single.
+void assign_scatter(std::vector<Feature>& fs, const std::vector<std::vector<double>>& reps,
+                    std::vector<std::string>& notes) {
+  constexpr double kPriorDof = 4.0;
+  std::map<std::string, std::pair<double, int>> pooled;  // sum of relative variances, count
+  std::vector<double> s2(fs.size(), kNaN);
+  for (std::size_t f = 0; f < fs.size(); ++f) {
+    const auto& v = reps[f];
+    if (v.size() < 2) continue;
+    const double m = std::accumulate(v.begin(), v.end(), 0.0) / static_cast<double>(v.size());
+    double ss = 0;
+    for (double x : v) ss += (x - m) * (x - m);
+    s2[f] = ss / static_cast<double>(v.size() - 1);
+    if (std::abs(m) > 3.0 * fs[f].floor) {
+      auto& p = pooled[fs[f].condition + "|" + fs[f].phase];
+      p.first += std::max(s2[f] - fs[f].floor * fs[f].floor, 0.0) / (m * m);
+      ++p.second;
+    }
+  }
+  for (std::size_t f = 0; f < fs.size(); ++f) {
+    Feature& ft = fs[f];
+    const auto it = pooled.find(ft.condition + "|" + ft.phase);
+    double rho2 = 0.05 * 0.05;  // 5 % when the group gives no estimate
+    if (it != pooled.end() && it->second.second > 0) rho2 = it->second.first / it->second.second;
+    const double tau2 = ft.floor * ft.floor + rho2 * ft.observed * ft.observed;
+    double var = tau2;
+    if (std::isfinite(s2[f])) {
+      const double dof = static_cast<double>(reps[f].size() - 1);
+      var = (dof * s2[f] + kPriorDof * tau2) / (dof + kPriorDof);
+    }
+    ft.sigma_single = std::sqrt(std::max(var, ft.floor * ft.floor));
+    ft.sigma = ft.sigma_single / std::sqrt(std::max(ft.n_fit, 1));
+    if (ft.n_holdout > 0) ft.sigma_holdout = ft.sigma_single / std::sqrt(ft.n_holdout);
+  }
+  if (pooled.empty()) notes.push_back("no replicates: scatter assumed 5 % of each feature");
+}
+
+std::string condition_key(const Recording& r) {
+  std::ostringstream s;
+  switch (r.kind) {
+    case Kind::compression:
+      s << "compression " << r.max_depth_mm << " mm at " << r.probe_speed_mm_s << " mm/s";
+      break;
+    case Kind::drop:
+      s << "drop " << r.drop_height_mm << " mm";
+      break;
+    case Kind::slide:
+      s << "slide (" << r.file << ")";
+      break;
+    case Kind::repose:
+      s << "repose (" << r.file << ")";
+      break;
+  }
+  return s.str();
+}
+
+}  // namespace
+
+FeatureSet build_features(const RecordingSet& set, Holdout holdout) {
+  FeatureSet fs;
+  fs.seed = seed_from_mass(set.seed_mass_g > 0 ? set.seed_mass_g * 1e-3 : 3.1e-4);
+  if (!(set.seed_mass_g > 0))
+    fs.notes.push_back("experiment.seed_mass_g not given: the reduced model uses 0.31 g");
+  // group recordings into conditions, in manifest order
+  std::vector<std::pair<std::string, std::vector<const Recording*>>> groups;
+  for (const Recording& r : set.recordings) {
+    if (r.kind == Kind::repose) {
+      fs.notes.push_back("repose recording '" + r.file +
+                         "' read but not compared: the reduced model has no pile");
+      continue;
+    }
+    const std::string key = condition_key(r);
+    auto it = std::find_if(groups.begin(), groups.end(), [&](auto& g) { return g.first == key; });
+    if (it == groups.end()) {
+      groups.push_back({key, {}});
+      it = groups.end() - 1;
+    }
+    it->second.push_back(&r);
+  }
+  for (auto& [key, recs] : groups) {
+    Condition c;
+    c.label = key;
+    c.kind = recs.front()->kind;
+    std::sort(recs.begin(), recs.end(),
+              [](const Recording* a, const Recording* b) { return a->trial < b->trial; });
+    c.first_feature = fs.features.size();
+    std::vector<std::vector<double>> reps;       // per feature: fitted replicate values
+    std::vector<std::vector<double>> reps_hold;  // per feature: held-out replicate values
+    auto add = [&](Feature f, const std::vector<double>& fit_v, const std::vector<double>& ho_v) {
+      f.condition = key;
+      f.kind = c.kind;
+      f.n_fit = static_cast<int>(fit_v.size());
+      f.observed = std::accumulate(fit_v.begin(), fit_v.end(), 0.0) / f.n_fit;
+      f.n_holdout = static_cast<int>(ho_v.size());
+      if (!ho_v.empty())
+        f.observed_holdout = std::accumulate(ho_v.begin(), ho_v.end(), 0.0) / f.n_holdout;
+      fs.features.push_back(f);
+      reps.push_back(fit_v);
+      reps_hold.push_back(ho_v);
+    };
+    if (c.kind == Kind::slide) {
+      const Recording& r = *recs.front();
+      std::vector<double> fit_v(r.angle_deg), ho_v;
+      if (holdout == Holdout::replicates && fit_v.size() >= 3) {
+        ho_v.push_back(fit_v.back());
+        fit_v.pop_back();
+      }
+      c.fit = {&r};
+      Feature f;
+      f.phase = "static";
+      f.name = "slip angle";
+      f.unit = "deg";
+      f.window_unit = "deg";
+      f.window_lo = *std::min_element(r.angle_deg.begin(), r.angle_deg.end());
+      f.window_hi = *std::max_element(r.angle_deg.begin(), r.angle_deg.end());
+      f.floor = 0.05;
+      add(f, fit_v, ho_v);
+      for (std::size_t i = 1; i < recs.size(); ++i)
+        fs.notes.push_back("slide recording '" + recs[i]->file + "' duplicates '" + r.file +
+                           "' and is left out");
+    } else {
+      for (std::size_t i = 0; i < recs.size(); ++i) {
+        const bool ho = holdout == Holdout::replicates && recs.size() >= 3 && i + 1 == recs.size();
+        (ho ? c.holdout : c.fit).push_back(recs[i]);
+      }
+      if (c.kind == Kind::compression) {
+        const double depth = c.fit.front()->max_depth_mm * 1e-3;
+        std::vector<CompressionValues> fv, hv;
+        for (const Recording* r : c.fit)
+          fv.push_back(
+              compression_values(r->time, r->displacement, r->force, depth, true, r->path));
+        for (const Recording* r : c.holdout)
+          hv.push_back(
+              compression_values(r->time, r->displacement, r->force, depth, true, r->path));
+        double noise = 0;
+        for (const auto& v : fv) noise = std::max(noise, v.noise);
+        fs.notes.push_back(key + ": force noise " + io::format_double(noise * 1e3) +
+                           " mN (median absolute deviation before contact), offset removed");
+        const std::size_t nl = kLoadLevels.size(), nu = kUnloadLevels.size();
+        for (std::size_t k = 0; k < nl + nu + 1; ++k) {
+          std::vector<double> a, b;
+          for (const auto& v : fv) a.push_back(v.v[k]);
+          for (const auto& v : hv) b.push_back(v.v[k]);
+          Feature f;
+          f.unit = "N";
+          f.window_unit = "mm";
+          const double level = k < nl ? kLoadLevels[k] : k < nl + nu ? kUnloadLevels[k - nl] : 0;
+          if (k < nl + nu) {
+            f.window_lo = (level - kHalfWindow) * depth * 1e3;
+            f.window_hi = (level + kHalfWindow) * depth * 1e3;
+          } else {
+            f.window_lo = -1.0;
+            f.window_hi = kDetachedBelow * 1e3;
+          }
+          f.floor = std::max(noise, 1e-5) / std::sqrt(static_cast<double>(fv.front().samples[k]));
+          const double mean = std::accumulate(a.begin(), a.end(), 0.0) / a.size();
+          if (k < nl) {
+            f.phase = "loading";
+          } else if (k < nl + nu) {
+            f.phase = mean < -2.0 * f.floor ? "pull-off" : "unloading";
+          } else {
+            f.phase = "detached";
+          }
+          f.name =
+              k < nl + nu ? "F at " + mm(level * depth) + " mm, " + f.phase : "F after detachment";
+          add(f, a, b);
+        }
+      } else {  // drop
+        const Recording& r0 = *c.fit.front();
+        c.drop_height = r0.drop_height_mm * 1e-3;
+        // the flight threshold: 6 pixel-noise SDs or 0.5 mm above rest, from the template
+        DropValues probe = drop_values(r0.time, r0.x, r0.z, 5e-4, -1.0, r0.path);
+        c.rest_offset = std::max(6.0 * probe.sigma_px, 5e-4);
+        std::vector<DropValues> fv, hv;
+        for (const Recording* r : c.fit)
+          fv.push_back(drop_values(r->time, r->x, r->z, c.rest_offset, -1.0, r->path));
+        for (const Recording* r : c.holdout)
+          hv.push_back(drop_values(r->time, r->x, r->z, c.rest_offset, -1.0, r->path));
+        std::size_t k_apex = 6;
+        for (const auto& v : fv) k_apex = std::min(k_apex, v.apex.size());
+        for (const auto& v : hv) k_apex = std::min(k_apex, v.apex.size());
+        c.n_apex = static_cast<int>(k_apex);
+        double vx = 0;
+        for (const auto& v : fv) vx += v.vx0;
+        c.vx0 = vx / fv.size();
+        fs.notes.push_back(key + ": pixel noise " + io::format_double(probe.sigma_px * 1e3) +
+                           " mm (at rest), " + std::to_string(k_apex) + " bounces compared");
+        const double frame = (r0.time.back() - r0.time.front()) / (r0.time.size() - 1);
+        auto collect = [&](auto get, Feature f) {
+          std::vector<double> a, b;
+          for (const auto& v : fv) a.push_back(get(v));
+          for (const auto& v : hv) b.push_back(get(v));
+          add(f, a, b);
+        };
+        Feature f;
+        f.window_unit = "s";
+        f.phase = "flight";
+        f.window_lo = 0;
+        f.window_hi = fv.front().t_impact;
+        f.name = "first-flight acceleration";
+        f.unit = "m/s^2";
+        const double tf = fv.front().t_impact;
+        f.floor = probe.sigma_px * std::sqrt(180.0 / fv.front().frames_first) / (tf * tf);
+        collect([](const DropValues& v) { return v.accel; }, f);
+        f.name = "landing time";
+        f.unit = "s";
+        f.floor = std::max(probe.sigma_px / (9.81 * tf), 1e-6);
+        (void)frame;
+        collect([](const DropValues& v) { return v.t_impact; }, f);
+        for (std::size_t k = 0; k < k_apex; ++k) {
+          f.phase = k < 2 ? "rebound" : "low-speed rebound";
+          f.name = "apex of bounce " + std::to_string(k + 1);
+          f.unit = "m";
+          f.window_lo = fv.front().run_lo[k];
+          f.window_hi = fv.front().run_hi[k];
+          f.floor = probe.sigma_px / std::sqrt(3.0);
+          collect([k](const DropValues& v) { return v.apex[k]; }, f);
+        }
+        f.phase = "roll";
+        f.name = "roll-out after landing";
+        f.unit = "m";
+        f.window_lo = k_apex > 0 ? fv.front().run_hi[k_apex - 1] : fv.front().t_impact;
+        f.window_hi = r0.time.back();
+        f.floor = probe.sigma_px;
+        collect([](const DropValues& v) { return v.roll; }, f);
+      }
+    }
+    c.n_features = fs.features.size() - c.first_feature;
+    std::vector<Feature> sub(fs.features.begin() + static_cast<long>(c.first_feature),
+                             fs.features.end());
+    assign_scatter(sub, reps, fs.notes);
+    std::copy(sub.begin(), sub.end(), fs.features.begin() + static_cast<long>(c.first_feature));
+    fs.conditions.push_back(c);
+  }
+  if (fs.features.empty()) throw InputError(set.dir, "no recording the diagnosis can compare");
+  return fs;
+}
+
+std::vector<double> FeatureSet::simulate(const ModelParams& p) const {
+  ++evaluations;
+  std::vector<double> out(features.size(), kNaN);
+  for (const Condition& c : conditions) {
+    const Recording& r = *c.fit.front();
+    double* o = out.data() + c.first_feature;
+    if (c.kind == Kind::slide) {
+      o[0] = simulate_slide(p, seed);
+    } else if (c.kind == Kind::compression) {
+      const std::vector<double> f = simulate_compression(p, seed, r.time, r.displacement);
+      const CompressionValues v =
+          compression_values(r.time, r.displacement, f, r.max_depth_mm * 1e-3, false, r.path);
+      for (std::size_t k = 0; k < c.n_features; ++k) o[k] = v.v[k];
+    } else {
+      const DropTrajectory d = simulate_drop(p, seed, c.drop_height, c.vx0, r.time);
+      // the same first-flight estimator as on the recording; apexes from the simulation's
+      // exact events (the recording's parabola vertices estimate the same quantity)
+      double accel = kNaN, t_imp = kNaN, roll = kNaN;
+      try {
+        const DropValues v = drop_values(r.time, d.x, d.z, c.rest_offset, seed.radius, r.path);
+        accel = v.accel;
+        t_imp = v.t_impact;
+        roll = v.roll;
+      } catch (const InputError&) {
+        // a parameter set far off (e.g. the seed still bouncing): leave the NaNs, which the
+        // objective turns into a large penalty
+      }
+      o[0] = accel;
+      o[1] = t_imp;
+      for (int k = 0; k < c.n_apex; ++k)
+        o[2 + k] = k < static_cast<int>(d.apex.size()) ? d.apex[static_cast<std::size_t>(k)] : 0.0;
+      o[2 + c.n_apex] = roll;
+    }
+  }
+  return out;
+}
+
+std::vector<double> simulate_trace(const FeatureSet& fs, const Condition& c, const ModelParams& p) {
+  const Recording& r = *c.fit.front();
+  if (c.kind == Kind::compression) return simulate_compression(p, fs.seed, r.time, r.displacement);
+  if (c.kind == Kind::drop) {
+    DropTrajectory d = simulate_drop(p, fs.seed, c.drop_height, c.vx0, r.time);
+    return d.z;
+  }
+  return {};
+}
+
+std::vector<double> observed_trace(const Condition& c, const Recording& r) {
+  if (c.kind == Kind::compression) {
+    const CompressionValues v =
+        compression_values(r.time, r.displacement, r.force, r.max_depth_mm * 1e-3, true, r.path);
+    std::vector<double> f(r.force);
+    for (double& x : f) x -= v.offset;
+    return f;
+  }
+  if (c.kind == Kind::drop) {
+    const DropValues v = drop_values(r.time, r.x, r.z, c.rest_offset, -1.0, r.path);
+    std::vector<double> z(r.z);
+    for (double& x : z) x -= v.z_rest;  // lowest point above the soil, as simulated minus R
+    return z;
+  }
+  return {};
+}
+
+}  // namespace seedsim::diag

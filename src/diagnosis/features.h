@@ -1,0 +1,78 @@
+#pragma once
+// From recordings to the numbers the diagnosis compares: each recording is split into its
+// physical phases by event rules, and each phase is reduced to a few features (forces at fixed
+// fractions of the depth on loading and on unloading, the pull-off forces, the apex of every
+// bounce, the first flight's acceleration and landing time, the roll-out, the slip angle). The
+// same extractor runs on the recording and on the simulation sampled at the recording's times,
+// so a feature means the same thing on both sides.
+//
+// Why features and not every frame (diagnosis.md 4.4): frames are autocorrelated and bounce
+// timings drift between replicates; a feature per phase and replicate is one observation, so
+// the number of features is the effective sample size of the likelihood and of the information
+// criteria. Each feature's uncertainty is its replicate scatter (pure error), shrunk towards the
+// pooled scatter of its phase (few replicates give poor variances) and never below the
+// measurement floor estimated from the data (pre-contact force noise, pixel noise at rest).
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "diagnosis/recording_set.h"
+#include "diagnosis/reduced_model.h"
+
+namespace seedsim::diag {
+
+struct Feature {
+  std::string condition;  ///< e.g. "drop 100 mm"
+  Kind kind = Kind::compression;
+  std::string phase;  ///< loading, unloading, pull-off, detached, flight, rebound, roll, static
+  std::string name;   ///< e.g. "F at 0.40 mm, unloading"
+  std::string unit;   ///< of observed and simulated values (SI)
+  std::string window_unit;              ///< "mm" (displacement) or "s"
+  double window_lo = 0, window_hi = 0;  ///< where in the recording it is measured
+  double observed = 0;                  ///< mean over the fitted replicates
+  double sigma = 0;                     ///< standard error of that mean
+  double sigma_single = 0;              ///< scatter of one replicate
+  double floor = 0;                     ///< measurement floor of one replicate
+  int n_fit = 0;
+  double observed_holdout = 0;  ///< mean over held-out replicates (n_holdout > 0)
+  double sigma_holdout = 0;
+  int n_holdout = 0;
+};
+
+/// A condition: recordings of one kind with the same set-up, its template recording (the first
+/// fitted replicate) and the simulation that produces its features.
+struct Condition {
+  std::string label;
+  Kind kind = Kind::compression;
+  std::vector<const Recording*> fit, holdout;
+  double drop_height = 0, vx0 = 0;  ///< drop: release height and mean horizontal speed (SI)
+  double rest_offset = 0;           ///< drop: threshold above rest for the flights (m)
+  int n_apex = 0;                   ///< drop: bounces compared
+  std::size_t first_feature = 0, n_features = 0;
+};
+
+struct FeatureSet {
+  std::vector<Feature> features;
+  std::vector<Condition> conditions;
+  SeedSpec seed;
+  std::vector<std::string> notes;  ///< recordings left out and why, noise estimates
+  /// Simulated features, one per feature, for a parameter set.
+  std::vector<double> simulate(const ModelParams& p) const;
+  mutable long evaluations = 0;  ///< simulate() calls (for the provenance)
+};
+
+/// Hold-out policy: `replicates` holds out the last replicate of every condition with at least
+/// three; `none` fits everything.
+enum class Holdout { replicates, none };
+
+/// Builds the features of a recording set. Throws seedsim::InputError naming a recording whose
+/// phases cannot be found (no contact in a compression, no landing in a drop).
+FeatureSet build_features(const RecordingSet& set, Holdout holdout);
+
+/// Simulated trace of the condition's template recording, for the overlay plots: compression
+/// force (N) at the template's displacements, drop z (m) at its times.
+std::vector<double> simulate_trace(const FeatureSet& fs, const Condition& c, const ModelParams& p);
+/// The template's observed trace after alignment (compression: force offset removed).
+std::vector<double> observed_trace(const Condition& c, const Recording& r);
+
+}  // namespace seedsim::diag

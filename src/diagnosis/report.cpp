@@ -1,0 +1,397 @@
+#include "diagnosis/report.h"
+
+#include <cmath>
+#include <fstream>
+#include <sstream>
+
+#include "common/error.h"
+#include "io/plot.h"
+
+namespace seedsim::diag {
+
+namespace {
+
+std::string f3(double v, int digits = 3) {
+  if (!std::isfinite(v)) return v > 0 ? "inf" : (v < 0 ? "-inf" : "n/a");
+  std::ostringstream s;
+  s.precision(digits);
+  s << v;
+  return s.str();
+}
+
+nlohmann::json fit_json(const Fit& f) {
+  nlohmann::json j;
+  j["mechanisms_on"] = f.model.on;
+  j["chi2_fit"] = f.chi2;
+  j["n_fit_features"] = f.n_fit;
+  j["rms_z_fit"] = f.n_fit ? std::sqrt(f.chi2 / f.n_fit) : 0.0;
+  j["chi2_holdout"] = f.chi2_holdout;
+  j["n_holdout_features"] = f.n_holdout;
+  j["rms_z_holdout"] = f.n_holdout ? std::sqrt(f.chi2_holdout / f.n_holdout) : 0.0;
+  j["fisher_condition_number"] = f.condition_number;
+  j["simulations"] = f.evaluations;
+  nlohmann::json p = nlohmann::json::array();
+  for (std::size_t i = 0; i < f.free.size(); ++i)
+    p.push_back({{"name", f.free[i]}, {"value", f.value[i]}, {"ci95", {f.ci_lo[i], f.ci_hi[i]}}});
+  j["parameters"] = p;
+  return j;
+}
+
+nlohmann::json phases_json(const std::vector<PhaseStat>& ps) {
+  nlohmann::json a = nlohmann::json::array();
+  for (const PhaseStat& p : ps)
+    a.push_back({{"condition", p.condition},
+                 {"kind", to_string(p.kind)},
+                 {"phase", p.phase},
+                 {"window", {p.window_lo, p.window_hi}},
+                 {"window_unit", p.window_unit},
+                 {"n_features", p.n},
+                 {"chi2", p.chi2},
+                 {"dof", p.dof},
+                 {"p", p.p},
+                 {"p_holm", p.p_holm},
+                 {"mean_z", p.mean_z},
+                 {"mean_residual", p.mean_residual},
+                 {"residual_unit", p.unit},
+                 {"flagged", p.flagged}});
+  return a;
+}
+
+const char* kind_plural(Kind k) {
+  switch (k) {
+    case Kind::compression:
+      return "compression";
+    case Kind::drop:
+      return "drop";
+    case Kind::slide:
+      return "slide";
+    case Kind::repose:
+      return "repose";
+  }
+  return "?";
+}
+
+}  // namespace
+
+nlohmann::json to_json(const Diagnosis& d) {
+  nlohmann::json j;
+  j["verdict"] = d.verdict;
+  j["accepted"] = nlohmann::json::array();
+  for (const std::string& name : d.accepted) {
+    const Mechanism& m = mechanism(name);
+    for (std::size_t k = 0; k < d.final_fit.free.size(); ++k)
+      if (d.final_fit.free[k] == m.parameter.name)
+        j["accepted"].push_back({{"mechanism", name},
+                                 {"parameter", m.parameter.name},
+                                 {"unit", m.parameter.unit},
+                                 {"value", d.final_fit.value[k]},
+                                 {"ci95", {d.final_fit.ci_lo[k], d.final_fit.ci_hi[k]}},
+                                 {"description", m.description}});
+  }
+  j["concealment"] = d.concealment;
+  j["located_mismatches"] = nlohmann::json::array();
+  for (const PhaseStat& p : d.rounds.front().phases)
+    if (p.flagged) j["located_mismatches"].push_back(phases_json({p})[0]);
+  j["baseline"] = fit_json(d.rounds.front().base);
+  j["final"] = fit_json(d.final_fit);
+  j["final_phases"] = phases_json(d.final_phases);
+  nlohmann::json rounds = nlohmann::json::array();
+  for (const Round& r : d.rounds) {
+    nlohmann::json rj;
+    rj["model"] = fit_json(r.base);
+    rj["phases"] = phases_json(r.phases);
+    nlohmann::json cs = nlohmann::json::array();
+    for (const Candidate& c : r.candidates) {
+      nlohmann::json cj = {{"mechanism", c.name},
+                           {"parameter", c.parameter},
+                           {"unit", c.unit},
+                           {"skipped", c.skipped},
+                           {"z", c.z},
+                           {"p", c.p},
+                           {"p_holm", c.p_holm},
+                           {"kappa", c.kappa},
+                           {"estimate", c.estimate},
+                           {"min_detectable", c.mde},
+                           {"evidence_phase", c.evidence_phase},
+                           {"reveal_phase", c.reveal_phase},
+                           {"refitted", c.screened}};
+      for (const Compensation& cp : c.compensation)
+        cj["compensation"].push_back(
+            {{"parameter", cp.parameter}, {"unit", cp.unit}, {"shift", cp.shift}});
+      for (const KindConcealment& kc : c.by_kind)
+        cj["kappa_by_experiment"].push_back(
+            {{"experiment", to_string(kc.kind)},
+             {"kappa", std::isfinite(kc.kappa) ? nlohmann::json(kc.kappa) : nlohmann::json()},
+             {"absorbed_by", kc.absorbed_by}});
+      for (const auto& [phase, z] : c.phase_z) cj["z_by_phase"][phase] = z;
+      cs.push_back(cj);
+    }
+    rj["candidates"] = cs;
+    nlohmann::json rf = nlohmann::json::array();
+    for (const Refit& x : r.refits)
+      rf.push_back({{"mechanism", x.name},
+                    {"value", x.phi},
+                    {"ci95", {x.phi_lo, x.phi_hi}},
+                    {"lrt", x.lrt},
+                    {"p_chibar2", x.p},
+                    {"p_holm", x.p_holm},
+                    {"d_aicc", x.d_aicc},
+                    {"d_bic", x.d_bic},
+                    {"holdout_gain", x.holdout_gain},
+                    {"holdout_gain_ci95", {x.holdout_lo, x.holdout_hi}},
+                    {"accepted", x.accepted},
+                    {"reasons", x.reasons},
+                    {"fit", fit_json(x.fit)}});
+    rj["refits"] = rf;
+    rj["accepted"] = r.accepted;
+    rounds.push_back(rj);
+  }
+  j["rounds"] = rounds;
+  nlohmann::json feats = nlohmann::json::array();
+  for (std::size_t f = 0; f < d.features.features.size(); ++f) {
+    const Feature& ft = d.features.features[f];
+    feats.push_back({{"condition", ft.condition},
+                     {"phase", ft.phase},
+                     {"name", ft.name},
+                     {"unit", ft.unit},
+                     {"observed", ft.observed},
+                     {"sigma", ft.sigma},
+                     {"n_fit", ft.n_fit},
+                     {"observed_holdout", ft.observed_holdout},
+                     {"n_holdout", ft.n_holdout},
+                     {"baseline", d.rounds.front().base.sim[f]},
+                     {"final", d.final_fit.sim[f]}});
+  }
+  j["features"] = feats;
+  j["provenance"] = {{"model", "reduced single-contact model (src/diagnosis/reduced_model.h)"},
+                     {"simulations", d.features.evaluations},
+                     {"seconds", d.seconds},
+                     {"alpha", d.options.alpha},
+                     {"alpha_screen", d.options.alpha_screen},
+                     {"power", d.options.power},
+                     {"starts", d.options.starts},
+                     {"seed", d.options.seed},
+                     {"effective_n", "number of fitted features (replicate means per phase)"},
+                     {"notes", d.features.notes},
+                     {"version", SEEDSIM_VERSION}};
+  return j;
+}
+
+void write_report(const Diagnosis& d, const std::filesystem::path& dir) {
+  std::filesystem::create_directories(dir);
+  {
+    std::ofstream out(dir / "diagnosis.json");
+    out << to_json(d).dump(2) << "\n";
+    if (!out) throw InputError(dir / "diagnosis.json", "cannot write");
+  }
+  // overlays
+  std::vector<std::string> figures;
+  const Round& r0 = d.rounds.front();
+  for (std::size_t ci = 0; ci < d.features.conditions.size(); ++ci) {
+    const Condition& c = d.features.conditions[ci];
+    io::PlotSpec spec;
+    spec.title = c.label;
+    const Recording& rec = *c.fit.front();
+    std::vector<io::Band> bands;
+    for (const PhaseStat& p : r0.phases) {
+      if (p.condition != c.label) continue;
+      io::Band b;
+      b.lo = p.window_lo;
+      b.hi = p.window_hi;
+      b.label = p.phase;
+      b.highlight = p.flagged;
+      if (p.flagged) b.label += " (mismatch, mean " + f3(p.mean_z, 2) + " sigma)";
+      bands.push_back(b);
+    }
+    if (c.kind == Kind::compression) {
+      spec.x_label = "probe travel past first touch (mm)";
+      spec.y_label = "force on the probe (N)";
+      io::Series obs{"recording (trial " + std::to_string(rec.trial) + ", offset removed)",
+                     {},
+                     {},
+                     io::Series::Style::Points};
+      const std::vector<double> fo = observed_trace(c, rec);
+      for (std::size_t i = 0; i < fo.size(); ++i) {
+        obs.x.push_back(rec.displacement[i] * 1e3);
+        obs.y.push_back(fo[i]);
+      }
+      spec.series.push_back(obs);
+      for (int which = 0; which < 2; ++which) {
+        const Fit& f = which == 0 ? r0.base : d.final_fit;
+        io::Series s{
+            which == 0 ? "baseline model" : "final model", {}, {}, io::Series::Style::Line};
+        const std::vector<double> fs = simulate_trace(d.features, c, f.model.params);
+        for (std::size_t i = 0; i < fs.size(); ++i) {
+          s.x.push_back(rec.displacement[i] * 1e3);
+          s.y.push_back(fs[i]);
+        }
+        spec.series.push_back(s);
+      }
+      // bands in displacement; loading and unloading overlap in x, so shade the unloading-side
+      // phases (pull-off, detached) and any flagged window only
+      for (const io::Band& b : bands)
+        if (b.highlight || b.label.rfind("pull-off", 0) == 0 || b.label.rfind("detached", 0) == 0)
+          spec.bands.push_back(b);
+    } else if (c.kind == Kind::drop) {
+      spec.x_label = "time after release (s)";
+      spec.y_label = "height of the seed's lowest point (mm)";
+      io::Series obs{
+          "recording (trial " + std::to_string(rec.trial) + ")", {}, {}, io::Series::Style::Points};
+      const std::vector<double> zo = observed_trace(c, rec);
+      for (std::size_t i = 0; i < zo.size(); ++i) {
+        obs.x.push_back(rec.time[i]);
+        obs.y.push_back(zo[i] * 1e3);
+      }
+      spec.series.push_back(obs);
+      for (int which = 0; which < 2; ++which) {
+        const Fit& f = which == 0 ? r0.base : d.final_fit;
+        io::Series s{
+            which == 0 ? "baseline model" : "final model", {}, {}, io::Series::Style::Line};
+        const std::vector<double> zs = simulate_trace(d.features, c, f.model.params);
+        for (std::size_t i = 0; i < zs.size(); ++i) {
+          s.x.push_back(rec.time[i]);
+          s.y.push_back((zs[i] - d.features.seed.radius) * 1e3);
+        }
+        spec.series.push_back(s);
+      }
+      spec.bands = bands;
+    } else {
+      spec.x_label = "trial";
+      spec.y_label = "slip angle (deg)";
+      io::Series obs{"recording", {}, {}, io::Series::Style::Points};
+      for (std::size_t i = 0; i < rec.trials.size(); ++i) {
+        obs.x.push_back(rec.trials[i]);
+        obs.y.push_back(rec.angle_deg[i]);
+      }
+      spec.series.push_back(obs);
+      for (int which = 0; which < 2; ++which) {
+        const Fit& f = which == 0 ? r0.base : d.final_fit;
+        const double a = f.sim[c.first_feature];
+        spec.series.push_back({which == 0 ? "baseline model" : "final model",
+                               {0.5, rec.trials.size() + 0.5},
+                               {a, a},
+                               io::Series::Style::Line});
+      }
+    }
+    const std::string name = "overlay_" + std::to_string(ci + 1) + ".png";
+    std::vector<io::PlotSpec> panels = {spec};
+    if (c.kind != Kind::slide) {
+      // a second panel zoomed on what the full view hides: the pull-off forces, the low bounces
+      io::PlotSpec zoom = spec;
+      zoom.title = c.label + (c.kind == Kind::compression ? ": zoom on the pull-off"
+                                                          : ": zoom on the low bounces");
+      if (c.kind == Kind::compression) {
+        zoom.y_range = std::make_pair(-0.03, 0.05);
+      } else {
+        zoom.y_range = std::make_pair(-0.5, 5.0);
+      }
+      panels.push_back(zoom);
+    }
+    io::write_plots_png(dir / name, panels, 1);
+    figures.push_back(name);
+  }
+  // markdown
+  std::ostringstream m;
+  m << "# Diagnosis\n\n**Verdict:** " << d.verdict << "\n\n";
+  if (!d.concealment.empty()) {
+    m << "## Concealment\n\n";
+    for (const std::string& s : d.concealment) m << "- " << s << "\n";
+    m << "\n";
+  }
+  m << "## Located mismatches (baseline model)\n\n"
+       "| condition | phase | window | n | chi2 / dof | p (Holm) | mean residual | |\n"
+       "|---|---|---|---|---|---|---|---|\n";
+  for (const PhaseStat& p : r0.phases)
+    m << "| " << p.condition << " | " << p.phase << " | " << f3(p.window_lo) << " - "
+      << f3(p.window_hi) << " " << p.window_unit << " | " << p.n << " | " << f3(p.chi2) << " / "
+      << f3(p.dof) << " | " << f3(p.p_holm) << " | " << f3(p.mean_residual) << " " << p.unit << " ("
+      << f3(p.mean_z, 2) << " sigma) | " << (p.flagged ? "**mismatch**" : "") << " |\n";
+  for (std::size_t ri = 0; ri < d.rounds.size(); ++ri) {
+    const Round& r = d.rounds[ri];
+    m << "\n## Round " << ri + 1 << ": candidates (model with "
+      << (r.base.model.on.empty() ? std::string("no mechanism") : "");
+    for (std::size_t i = 0; i < r.base.model.on.size(); ++i)
+      m << (i ? ", " : "") << r.base.model.on[i];
+    m << " on)\n\n| mechanism | parameter | z | p (Holm) | kappa | estimate | min. detectable | "
+         "evidence | compensation | concealed in |\n|---|---|---|---|---|---|---|---|---|---|\n";
+    for (const Candidate& c : r.candidates) {
+      if (!c.skipped.empty()) {
+        m << "| " << c.name << " | " << c.parameter << " | - | - | - | - | - | " << c.skipped
+          << " | | |\n";
+        continue;
+      }
+      std::string comp, hidden;
+      for (const Compensation& cp : c.compensation)
+        if (std::abs(cp.shift) > 0)
+          comp += cp.parameter + " " + (cp.shift > 0 ? "+" : "") + f3(cp.shift, 2) + "; ";
+      for (const KindConcealment& kc : c.by_kind)
+        if (kc.kappa < 0.2)
+          hidden += std::string(kind_plural(kc.kind)) + " (kappa " + f3(kc.kappa, 2) + ", by " +
+                    kc.absorbed_by + "); ";
+      m << "| " << c.name << " | " << c.parameter << " | " << f3(c.z) << " | " << f3(c.p_holm)
+        << " | " << f3(c.kappa, 2) << " | " << f3(c.estimate) << " " << c.unit << " | "
+        << f3(c.mde, 2) << " " << c.unit << " | " << c.evidence_phase << " | " << comp << " | "
+        << hidden << " |\n";
+    }
+    if (!r.refits.empty()) {
+      m << "\n| refit | value [95 %] | 2 dlogL | p (chi-bar-square, Holm) | dAICc | dBIC | "
+           "held-out gain [95 %] | accepted |\n|---|---|---|---|---|---|---|---|\n";
+      for (const Refit& x : r.refits) {
+        m << "| " << x.name << " | " << f3(x.phi) << " [" << f3(x.phi_lo) << ", " << f3(x.phi_hi)
+          << "] | " << f3(x.lrt) << " | " << f3(x.p_holm) << " | " << f3(x.d_aicc) << " | "
+          << f3(x.d_bic) << " | ";
+        if (x.holdout_available)
+          m << f3(x.holdout_gain) << " [" << f3(x.holdout_lo) << ", " << f3(x.holdout_hi) << "]";
+        else
+          m << "no held-out data";
+        m << " | " << (x.accepted ? "**yes**" : "no");
+        for (const std::string& why : x.reasons) m << "; " << why;
+        m << " |\n";
+      }
+    }
+  }
+  const Fit& b = r0.base;
+  const Fit& f = d.final_fit;
+  m << "\n## Parameters before and after\n\n| parameter | baseline [95 %] | final [95 %] | shift "
+       "|\n|---|---|---|---|\n";
+  for (std::size_t k = 0; k < f.free.size(); ++k) {
+    std::string before = "(off)";
+    double bv = std::nan("");
+    for (std::size_t i = 0; i < b.free.size(); ++i)
+      if (b.free[i] == f.free[k]) {
+        bv = b.value[i];
+        before = f3(b.value[i]) + " [" + f3(b.ci_lo[i]) + ", " + f3(b.ci_hi[i]) + "]";
+      }
+    m << "| " << f.free[k] << " | " << before << " | " << f3(f.value[k]) << " [" << f3(f.ci_lo[k])
+      << ", " << f3(f.ci_hi[k]) << "] | "
+      << (std::isfinite(bv) ? f3(f.value[k] - bv) : std::string("added")) << " |\n";
+  }
+  m << "\nIntervals are Wald intervals from the Gauss-Newton Fisher information in the "
+       "normalised parameters (condition number "
+    << f3(b.condition_number) << " before, " << f3(f.condition_number) << " after).\n";
+  m << "\n## Fit before and after\n\n| | baseline | final |\n|---|---|---|\n"
+    << "| fitted features: chi2 (n) | " << f3(b.chi2) << " (" << b.n_fit << ") | " << f3(f.chi2)
+    << " (" << f.n_fit << ") |\n| fitted: rms residual (sigma) | "
+    << f3(b.n_fit ? std::sqrt(b.chi2 / b.n_fit) : 0) << " | "
+    << f3(f.n_fit ? std::sqrt(f.chi2 / f.n_fit) : 0) << " |\n"
+    << "| held-out features: chi2 (n) | " << f3(b.chi2_holdout) << " (" << b.n_holdout << ") | "
+    << f3(f.chi2_holdout) << " (" << f.n_holdout << ") |\n| held-out: rms residual (sigma) | "
+    << f3(b.n_holdout ? std::sqrt(b.chi2_holdout / b.n_holdout) : 0) << " | "
+    << f3(f.n_holdout ? std::sqrt(f.chi2_holdout / f.n_holdout) : 0) << " |\n";
+  m << "\n## Figures\n\n";
+  for (const std::string& fig : figures) m << "![" << fig << "](" << fig << ")\n\n";
+  m << "## Provenance\n\n- model: the reduced single-contact model (not confirmed with the full "
+       "scenarios)\n- simulations: "
+    << d.features.evaluations << ", " << f3(d.seconds) << " s\n- thresholds: alpha "
+    << d.options.alpha << " (likelihood-ratio, Holm), screening " << d.options.alpha_screen
+    << ", power " << d.options.power
+    << ", AICc -4 or BIC -6, held-out gain > 0 at 95 %\n- effective n: the "
+       "number of fitted features (replicate means per phase)\n- optimiser: NLopt BOBYQA, "
+    << d.options.starts << " starts, seed " << d.options.seed << "\n";
+  for (const std::string& n : d.features.notes) m << "- " << n << "\n";
+  std::ofstream out(dir / "diagnosis.md");
+  out << m.str();
+  if (!out) throw InputError(dir / "diagnosis.md", "cannot write");
+}
+
+}  // namespace seedsim::diag
