@@ -608,7 +608,10 @@ Diagnosis diagnose(FeatureSet fs, const Model& initial, const DiagnoseOptions& o
       const double after = value_of(d.final_fit, kc.absorbed_by);
       if (std::isfinite(before) && std::isfinite(after))
         s += " (" + fmt(before) + " in the baseline fit, " + fmt(after) + " once it is modelled)";
-      s += "; revealed by " + c.reveal_phase;
+      s += "; revealed by " + c.evidence_phase + " (the strongest evidence)";
+      if (c.reveal_phase != c.evidence_phase)
+        s += " and " + c.reveal_phase +
+             " (the largest part of the signature the fitted parameters cannot imitate)";
       d.concealment.push_back(s);
     }
     if (!accepted && c.kappa < 0.2)

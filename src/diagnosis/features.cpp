@@ -309,8 +309,10 @@ std::string condition_key(const Recording& r) {
 
 }  // namespace
 
-FeatureSet build_features(const RecordingSet& set, Holdout holdout) {
+FeatureSet build_features(const RecordingSet& set_in, Holdout holdout) {
   FeatureSet fs;
+  fs.source = std::make_shared<const RecordingSet>(set_in);
+  const RecordingSet& set = *fs.source;
   fs.seed = seed_from_mass(set.seed_mass_g > 0 ? set.seed_mass_g * 1e-3 : 3.1e-4);
   if (!(set.seed_mass_g > 0))
     fs.notes.push_back("experiment.seed_mass_g not given: the reduced model uses 0.31 g");

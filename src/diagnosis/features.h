@@ -13,6 +13,7 @@
 // pooled scatter of its phase (few replicates give poor variances) and never below the
 // measurement floor estimated from the data (pre-contact force noise, pixel noise at rest).
 #include <functional>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -52,6 +53,9 @@ struct Condition {
 };
 
 struct FeatureSet {
+  /// The recordings the conditions point into: a copy owned here (shared, so a copied
+  /// FeatureSet stays valid), so the caller's RecordingSet may go out of scope.
+  std::shared_ptr<const RecordingSet> source;
   std::vector<Feature> features;
   std::vector<Condition> conditions;
   SeedSpec seed;

@@ -14,6 +14,7 @@
 #include <sstream>
 
 #include "common/error.h"
+#include "common/input_text.h"
 #include "io/csv.h"
 
 namespace seedsim::diag {
@@ -175,6 +176,7 @@ void read_recording_csv(const std::filesystem::path& file, Recording& r) {
   double t_prev = -std::numeric_limits<double>::infinity();
   while (std::getline(in, line)) {
     ++line_no;
+    if (line_no == 1) line = std::string(strip_bom(line));  // spreadsheets write a UTF-8 BOM
     const std::string t = trim(line);
     if (t.empty() || t[0] == '#') continue;
     const std::vector<std::string> cells = split_cells(t);
@@ -210,10 +212,16 @@ void read_recording_csv(const std::filesystem::path& file, Recording& r) {
       }
       continue;
     }
-    if (cells.size() < n_header)
+    // More cells than the header is as wrong as fewer: "0,5" under a decimal-comma locale
+    // would otherwise be read as two numbers.
+    if (cells.size() != n_header)
       throw InputError(file, line_no,
                        "row has " + std::to_string(cells.size()) + " cells, the header " +
-                           std::to_string(n_header));
+                           std::to_string(n_header) +
+                           (cells.size() > n_header && find_decimal_comma(t) > 0
+                                ? " (a decimal comma splits a number into two cells: write "
+                                  "0.5, not 0,5)"
+                                : ""));
     std::vector<double> v(specs.size());
     for (std::size_t s = 0; s < specs.size(); ++s) {
       const std::size_t c = static_cast<std::size_t>(index[s]);
@@ -265,7 +273,8 @@ RecordingSet read_recording_set(const std::filesystem::path& dir) {
     root = toml::parse_file(manifest.string());
   } catch (const toml::parse_error& e) {
     throw InputError(manifest, e.source().begin.line, e.source().begin.column,
-                     std::string(e.description()));
+                     std::string(e.description()) +
+                         decimal_comma_hint(file_line(manifest, e.source().begin.line)));
   }
   RecordingSet set;
   set.dir = dir;

@@ -103,7 +103,7 @@ DropTrajectory simulate_drop(const ModelParams& p, const SeedSpec& s, double hei
   bool in_contact = false;
   bool bounced = false;
   double z_max = z;
-  double k_last = 0.0;
+  double dt_contact = 1e-5;
   int rest_steps = 0;
   std::size_t next = 0;
   auto emit = [&](double t0, double x0, double z0, double t1) {
@@ -151,7 +151,12 @@ DropTrajectory simulate_drop(const ModelParams& p, const SeedSpec& s, double hei
       out.impact_speed.push_back(-vz);
       if (bounced) out.apex.push_back(z_max - R);
       bounced = true;
-      k_last = 0.0;
+      // Hertz contact duration at this impact speed, 2.87 (m*^2 / (R* E*^2 v))^(1/5): about 150
+      // steps per impact; a slow (resting) contact steps at most 0.1 ms, ~40 per period
+      const double v_imp = std::max(-vz, 1e-4);
+      const double t_c =
+          2.87 * std::pow(m * m / (R * p.effective_modulus * p.effective_modulus * v_imp), 0.2);
+      dt_contact = std::clamp(t_c / 150.0, 1e-7, 1e-4);
     }
     const double delta = R - z;
     law::ContactGeometry geo;
@@ -166,13 +171,9 @@ DropTrajectory simulate_drop(const ModelParams& p, const SeedSpec& s, double hei
     geo.mass_eff = m;
     geo.rolling_inertia_i = inertia + m * geo.arm_i * geo.arm_i;
     geo.j_is_wall = true;
-    // step: ~40 per period of the contact's current tangent stiffness
-    double dt = 1e-5;
-    if (k_last > 0.0)
-      dt = std::clamp(0.025 * 2.0 * std::numbers::pi * std::sqrt(m / k_last), 1e-6, 1e-4);
+    const double dt = dt_contact;
     geo.dt = dt;
     const law::ContactResult r = law::evaluate_contact(law, geo, h);
-    k_last = std::max(r.k_tangent, 1.0);
     law::Vec3 f = r.force;
     const double v_n = geo.velocity.dot(geo.normal);
     f += -(p.viscous_time * r.k_tangent * v_n) * geo.normal;  // rate-dependent damping

@@ -1,1 +1,143 @@
+// Blind twin experiments (reduced single-contact model): a concealed adhesion, a concealed
+// plasticity and the null case. The truth is only used for the assertions.
 #include <gtest/gtest.h>
+
+#include <atomic>
+#include <cmath>
+#include <thread>
+
+#include "diagnosis/diagnose.h"
+#include "diagnosis/synthesize.h"
+
+using namespace seedsim::diag;
+
+namespace {
+
+const std::filesystem::path kExample =
+    std::filesystem::path(SEEDSIM_SOURCE_DIR) / "src/diagnosis/examples/adhesion_concealed";
+
+double value(const Fit& f, const std::string& name) {
+  for (std::size_t i = 0; i < f.free.size(); ++i)
+    if (f.free[i] == name) return f.value[i];
+  return std::nan("");
+}
+
+RecordingSet only(const RecordingSet& s, Kind k) {
+  RecordingSet out = s;
+  out.recordings.clear();
+  for (const Recording& r : s.recordings)
+    if (r.kind == k) out.recordings.push_back(r);
+  return out;
+}
+
+DiagnoseOptions quick() {
+  DiagnoseOptions o;
+  o.starts = 3;
+  return o;
+}
+
+}  // namespace
+
+TEST(DiagnosisTwins, ConcealedAdhesionIsLocatedNamedAndRecovered) {
+  const TwinSpec spec = read_twin_spec(kExample / "twin.toml");
+  const RecordingSet set = synthesize(spec);
+  const Model model = read_model(kExample / "model.toml");
+  ASSERT_EQ(model.on, std::vector<std::string>{"plasticity"});
+
+  // Concealment: the baseline without adhesion, calibrated on the slide angle alone, matches the
+  // slide recordings within their scatter, with a friction well above the truth standing in.
+  const FeatureSet slide = build_features(only(set, Kind::slide), Holdout::none);
+  const Fit naive = fit_model(slide, model, quick());
+  ASSERT_EQ(slide.features.size(), 1u);
+  EXPECT_LT(std::abs(slide.features[0].observed - naive.sim[0]), slide.features[0].sigma_single);
+  EXPECT_GT(value(naive, "static_friction"), 1.25 * spec.truth.static_friction);
+
+  // The full set is diagnosed.
+  const Diagnosis d = diagnose(build_features(set, Holdout::replicates), model, quick());
+  ASSERT_FALSE(d.accepted.empty()) << d.verdict;
+  EXPECT_EQ(d.accepted.front(), "normal_adhesion") << d.verdict;
+  EXPECT_EQ(d.accepted.size(), 1u) << d.verdict;
+  const double gamma = value(d.final_fit, "surface_energy");
+  EXPECT_NEAR(gamma, spec.truth.surface_energy, 0.25 * spec.truth.surface_energy);
+  const double mu = value(d.final_fit, "static_friction");
+  EXPECT_NEAR(mu, spec.truth.static_friction, 0.25 * spec.truth.static_friction);
+  // located: the withdrawal (pull-off) of the compression test is flagged in the baseline
+  bool pull_off = false;
+  for (const PhaseStat& p : d.rounds.front().phases)
+    pull_off = pull_off || (p.kind == Kind::compression && p.phase == "pull-off" && p.flagged);
+  EXPECT_TRUE(pull_off);
+  // held out: the accepted refit improves the held-out replicates, interval above zero
+  const Refit* accepted = nullptr;
+  for (const Refit& r : d.rounds.front().refits)
+    if (r.accepted) accepted = &r;
+  ASSERT_NE(accepted, nullptr);
+  EXPECT_TRUE(accepted->holdout_available);
+  EXPECT_GT(accepted->holdout_lo, 0.0);
+  EXPECT_LT(d.final_fit.chi2_holdout, 0.5 * d.rounds.front().base.chi2_holdout);
+  // the report says where it hides: the slide, by friction
+  bool said = false;
+  for (const std::string& s : d.concealment)
+    said = said || (s.find("normal_adhesion is concealed in the slide") != std::string::npos &&
+                    s.find("static_friction") != std::string::npos);
+  EXPECT_TRUE(said);
+}
+
+TEST(DiagnosisTwins, ConcealedPlasticityIsNamed) {
+  TwinSpec spec = read_twin_spec(kExample / "twin.toml");
+  spec.truth.surface_energy = 0.0;
+  spec.truth.plasticity_ratio = 0.5;
+  spec.truth.static_friction = 0.3;
+  spec.seed = 7;
+  const RecordingSet set = synthesize(spec);
+  Model model;  // Hertz-Mindlin: no mechanism on
+  model.params.effective_modulus = 3e6;
+  model.params.restitution = 0.5;
+  model.params.static_friction = 0.3;
+
+  // Concealment: the drops alone are matched by a lower restitution.
+  const FeatureSet drops = build_features(only(set, Kind::drop), Holdout::none);
+  const Fit naive = fit_model(drops, model, quick());
+  EXPECT_LT(naive.chi2 / naive.n_fit, 2.0);
+  EXPECT_LT(value(naive, "restitution"), spec.truth.restitution - 0.15);
+
+  const Diagnosis d = diagnose(build_features(set, Holdout::replicates), model, quick());
+  ASSERT_FALSE(d.accepted.empty()) << d.verdict;
+  EXPECT_EQ(d.accepted.front(), "plasticity") << d.verdict;
+  EXPECT_NEAR(value(d.final_fit, "plasticity_ratio"), 0.5, 0.125);
+  EXPECT_NEAR(value(d.final_fit, "restitution"), spec.truth.restitution,
+              0.25 * spec.truth.restitution);
+  bool unloading = false;
+  for (const PhaseStat& p : d.rounds.front().phases)
+    unloading = unloading || (p.kind == Kind::compression && p.phase == "unloading" && p.flagged);
+  EXPECT_TRUE(unloading);
+}
+
+TEST(DiagnosisTwins, NullCaseNothingMissingIn19Of20Seeds) {
+  // Recordings made from the baseline model itself (EEPA with plasticity, no adhesion), with
+  // the full measurement model; a smaller set per seed keeps 20 diagnoses cheap.
+  TwinSpec base = read_twin_spec(kExample / "twin.toml");
+  base.truth.surface_energy = 0.0;
+  base.compression = {{1e-3, 1e-3, 3}};
+  base.drop = {{0.1, 0.5, 3}};
+  base.slide = {{6, 10.0}};
+  const Model model = read_model(kExample / "model.toml");
+  std::atomic<int> nothing{0}, next{0};
+  std::vector<std::string> verdicts(20);
+  auto worker = [&]() {
+    for (int i = next++; i < 20; i = next++) {
+      TwinSpec spec = base;
+      spec.seed = 100 + static_cast<unsigned>(i);
+      DiagnoseOptions o;
+      o.starts = 2;
+      const Diagnosis d = diagnose(build_features(synthesize(spec), Holdout::replicates), model, o);
+      verdicts[static_cast<std::size_t>(i)] = d.verdict;
+      if (d.accepted.empty()) ++nothing;
+    }
+  };
+  std::thread a(worker), b(worker);
+  a.join();
+  b.join();
+  std::string all;
+  for (const std::string& v : verdicts) all += v + "\n";
+  EXPECT_GE(nothing.load(), 19) << all;
+}
