@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "common/error.h"
+#include "common/input_text.h"
 #include "shapes/clump.h"
 
 namespace seedsim::shapes {
@@ -57,6 +58,16 @@ class Reader {
     return number(t, key, "", false);
   }
 
+  /// A count: an integer in [0, 2^31); the file may write it as 20000 or 20000.0.
+  int count_or(const toml::table& t, const std::string& key, const std::string& where) const {
+    const toml::node* n = t.get(key);
+    if (n == nullptr) return 0;
+    const double v = number(t, key, where, false);
+    if (!(v >= 0 && v < 2147483648.0) || v != std::floor(v))
+      fail(line_of(*n), "'" + where + key + "' must be a whole number >= 0");
+    return static_cast<int>(v);
+  }
+
   Eigen::Vector3d vector3(const toml::table& t, const std::string& key, const std::string& where,
                           bool positive, bool required = true) const {
     const toml::node* n = t.get(key);
@@ -102,8 +113,10 @@ Clump read_clump_file(const std::filesystem::path& path) {
   try {
     root = toml::parse_file(path.string());
   } catch (const toml::parse_error& e) {
-    throw InputError(path, e.source().begin.line, e.source().begin.column,
-                     std::string("not valid TOML: ") + std::string(e.description()));
+    const std::size_t line = e.source().begin.line;
+    throw InputError(path, line, e.source().begin.column,
+                     std::string("not valid TOML: ") + std::string(e.description()) +
+                         decimal_comma_hint(file_line(path, line)));
   }
   Reader r(path);
   Clump c;
@@ -124,6 +137,10 @@ Clump read_clump_file(const std::filesystem::path& path) {
     c.source_mesh = r.text_or(*s->as_table(), "mesh", "");
     c.source_sha256 = r.text_or(*s->as_table(), "sha256", "");
     c.source_unit = r.text_or(*s->as_table(), "unit", "");
+    if (c.source_unit != "" && c.source_unit != "mm" && c.source_unit != "m") {
+      r.fail(line_of(*s->as_table()->get("unit")),
+             "'source.unit' = \"" + c.source_unit + "\": \"mm\" or \"m\" expected");
+    }
   }
   const toml::table& body = r.table(root, "body", "");
   c.mass = r.number(body, "mass", "body.", true);
@@ -167,7 +184,7 @@ Clump read_clump_file(const std::filesystem::path& path) {
   if (const toml::node* fn = root.get("fidelity"); fn != nullptr && fn->is_table()) {
     const toml::table& f = *fn->as_table();
     Fidelity& fi = c.fidelity;
-    fi.sphere_count = static_cast<int>(r.number_or(f, "sphere_count", 0));
+    fi.sphere_count = r.count_or(f, "sphere_count", "fidelity.");
     fi.mesh_volume = r.number_or(f, "mesh_volume", 0);
     fi.union_volume = r.number_or(f, "union_volume", 0);
     fi.volume_error = r.number_or(f, "volume_error", 0);
@@ -178,7 +195,7 @@ Clump read_clump_file(const std::filesystem::path& path) {
     fi.union_bbox = r.vector3(f, "union_bbox", "fidelity.", false, false);
     fi.mesh_principal_moments = r.vector3(f, "mesh_principal_moments", "fidelity.", false, false);
     fi.union_principal_moments = r.vector3(f, "union_principal_moments", "fidelity.", false, false);
-    fi.surface_samples = static_cast<int>(r.number_or(f, "surface_samples", 0));
+    fi.surface_samples = r.count_or(f, "surface_samples", "fidelity.");
     fi.voxel_size = r.number_or(f, "voxel_size", 0);
   }
   return c;

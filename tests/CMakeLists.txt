@@ -19,6 +19,7 @@ foreach(_sub unit physics io shapes calibration scenario)
     add_subdirectory(${_sub})
   endif()
 endforeach()
+add_subdirectory(robustness)  # issue 8: readers against bad input, instability detection
 if(NOT "diagnosis" IN_LIST SEEDSIM_SKIP)
   add_subdirectory(diagnosis)  # issue 6: diagnosis (reader, statistics, reduced-model twins)
 endif()

@@ -1,10 +1,12 @@
 #include "config.h"
 
 #include <toml++/toml.h>
+#include <cmath>
 #include <cstdlib>
 #include <sstream>
 
 #include "common/error.h"
+#include "common/input_text.h"
 #include "io/csv.h"
 
 namespace seedsim::scenario {
@@ -93,8 +95,9 @@ toml::table parse(const std::filesystem::path& file) {
   try {
     return toml::parse_file(file.string());
   } catch (const toml::parse_error& e) {
-    throw InputError(file, e.source().begin.line, e.source().begin.column,
-                     std::string(e.description()));
+    const std::size_t line = e.source().begin.line;
+    throw InputError(file, line, e.source().begin.column,
+                     std::string(e.description()) + decimal_comma_hint(file_line(file, line)));
   }
 }
 
@@ -227,7 +230,11 @@ std::string Config::where(const std::string& key) const {
 
 double Config::number(const std::string& key) {
   const Entry& e = get(key);
-  if (auto d = std::get_if<double>(&e.value)) return *d;
+  if (auto d = std::get_if<double>(&e.value)) {
+    // TOML spells nan and inf; no key of ours means either (a NaN would pass every range).
+    if (!std::isfinite(*d)) fail(key, "a finite number expected");
+    return *d;
+  }
   if (auto i = std::get_if<std::int64_t>(&e.value)) return static_cast<double>(*i);
   fail(key, "a number expected");
 }
@@ -277,7 +284,11 @@ std::string Config::choice(const std::string& key, const std::vector<std::string
 
 std::vector<double> Config::numbers(const std::string& key) {
   const Entry& e = get(key);
-  if (auto a = std::get_if<std::vector<double>>(&e.value)) return *a;
+  if (auto a = std::get_if<std::vector<double>>(&e.value)) {
+    for (const double v : *a)
+      if (!std::isfinite(v)) fail(key, "an array of finite numbers expected");
+    return *a;
+  }
   fail(key, "an array of numbers expected");
 }
 

@@ -11,6 +11,7 @@
 #include <sstream>
 
 #include "common/error.h"
+#include "common/input_text.h"
 
 namespace seedsim::calibration {
 
@@ -126,8 +127,10 @@ Design parse_design_csv(std::istream& in, const std::filesystem::path& source) {
   std::vector<std::size_t> std_order;
   std::vector<PointType> types;
 
+  std::vector<std::string> metadata_seen;  // kind, coded_limit, seed: once each
   while (std::getline(in, line)) {
     ++line_no;
+    if (line_no == 1) line = std::string(strip_bom(line));  // spreadsheets write a UTF-8 BOM
     if (!line.empty() && line.back() == '\r') line.pop_back();
     if (trim(line).empty()) continue;
     if (!have_header && line[0] == '#') {
@@ -136,6 +139,11 @@ Design parse_design_csv(std::istream& in, const std::filesystem::path& source) {
       if (colon == std::string::npos) continue;  // free comment, e.g. "seedsim design v1"
       const std::string key = trim(std::string_view(body).substr(0, colon));
       const std::string value = trim(std::string_view(body).substr(colon + 1));
+      if (key == "kind" || key == "coded_limit" || key == "seed") {
+        if (std::find(metadata_seen.begin(), metadata_seen.end(), key) != metadata_seen.end())
+          throw InputError(source, line_no, "'" + key + "' is given twice");
+        metadata_seen.push_back(key);
+      }
       if (key == "kind") {
         kind = value;
       } else if (key == "coded_limit") {
@@ -176,7 +184,8 @@ Design parse_design_csv(std::istream& in, const std::filesystem::path& source) {
           } else {
             throw InputError(source, line_no,
                              "factor '" + name + "': cannot read '" + word +
-                                 "' (expected low=<number>, high=<number> or dummy)");
+                                 "' (expected low=<number>, high=<number> or dummy)" +
+                                 decimal_comma_hint(word));
           }
         }
         if (!have_low || !have_high) {
@@ -201,7 +210,11 @@ Design parse_design_csv(std::istream& in, const std::filesystem::path& source) {
           header[2] != "point") {
         throw InputError(
             source, line_no,
-            "the header must start with run,std_order,point and name at least one factor");
+            "the header must start with run,std_order,point and name at least one factor" +
+                std::string(line.find(';') != std::string::npos
+                                ? " (the columns are separated by ';': the file must use ',' "
+                                  "and a '.' for decimals)"
+                                : ""));
       }
       if (decls.empty())
         throw InputError(source, line_no, "no '# factor:' lines before the header");
@@ -261,7 +274,11 @@ Design parse_design_csv(std::istream& in, const std::filesystem::path& source) {
     if (cells.size() != header.size()) {
       throw InputError(source, line_no,
                        "expected " + std::to_string(header.size()) + " columns, found " +
-                           std::to_string(cells.size()));
+                           std::to_string(cells.size()) +
+                           (cells.size() > header.size() && find_decimal_comma(line) > 0
+                                ? " (a decimal comma splits a number into two cells: write "
+                                  "0.5, not 0,5)"
+                                : ""));
     }
     std::uint64_t so = 0;
     {
