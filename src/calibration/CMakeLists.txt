@@ -26,3 +26,9 @@ if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_L
   target_compile_options(doe PRIVATE -Wno-restrict)
   target_compile_options(analyze PRIVATE -Wno-restrict)
 endif()
+
+# The sweep runner and the calibrate workflow (src/sweep) sit on top of this library and of the
+# scenarios; added from here so src/CMakeLists.txt stays as it is.
+if(NOT "sweep" IN_LIST SEEDSIM_SKIP)
+  add_subdirectory(${PROJECT_SOURCE_DIR}/src/sweep ${PROJECT_BINARY_DIR}/src/sweep)
+endif()
