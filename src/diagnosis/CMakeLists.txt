@@ -27,3 +27,10 @@ if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_L
   target_compile_options(diagnose PRIVATE -Wno-restrict)
   target_compile_options(synthesize PRIVATE -Wno-restrict)
 endif()
+
+# diagnose_confirm: the full-scenario check (Bullet, soil bed); built only with the scenarios.
+if(TARGET seedsim_compression OR EXISTS ${PROJECT_SOURCE_DIR}/scenarios/compression/CMakeLists.txt)
+  add_executable(diagnose_confirm confirm_main.cpp)
+  target_link_libraries(diagnose_confirm PRIVATE seedsim_compression seedsim_options CLI11::CLI11
+    nlohmann_json::nlohmann_json)
+endif()

@@ -37,9 +37,12 @@ int main(int argc, char** argv) {
   app.add_flag("--quiet", quiet, "no progress lines");
   CLI11_PARSE(app, argc, argv);
   try {
-    const std::filesystem::path rec_dir(recordings);
+    std::filesystem::path rec_dir(recordings);
+    if (!rec_dir.has_filename()) rec_dir = rec_dir.parent_path();  // "recordings/"
+
     std::filesystem::path mf = model_file.empty() ? rec_dir.parent_path() / "model.toml"
                                                   : std::filesystem::path(model_file);
+    const diag::RecordingSet set = diag::read_recording_set(rec_dir);
     if (!std::filesystem::exists(mf)) throw InputError(mf, "model file not found (give --model)");
     const diag::Model model = diag::read_model(mf);
     const auto t0 = std::chrono::steady_clock::now();
@@ -49,7 +52,6 @@ int main(int argc, char** argv) {
             std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
         std::fprintf(stderr, "[%6.1f s] %s\n", t, s.c_str());
       };
-    const diag::RecordingSet set = diag::read_recording_set(rec_dir);
     diag::FeatureSet fs = diag::build_features(
         set, holdout == "none" ? diag::Holdout::none : diag::Holdout::replicates);
     if (!quiet)

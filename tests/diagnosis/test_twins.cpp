@@ -4,6 +4,7 @@
 
 #include <atomic>
 #include <cmath>
+#include <cstdio>
 #include <thread>
 
 #include "diagnosis/diagnose.h"
@@ -60,12 +61,23 @@ TEST(DiagnosisTwins, ConcealedAdhesionIsLocatedNamedAndRecovered) {
   const double gamma = value(d.final_fit, "surface_energy");
   EXPECT_NEAR(gamma, spec.truth.surface_energy, 0.25 * spec.truth.surface_energy);
   const double mu = value(d.final_fit, "static_friction");
+  std::printf(
+      "adhesion: naive slide-only friction %.3f; diagnosed surface energy %.3f J/m^2 "
+      "(truth %.3f), friction %.3f (truth %.3f), held-out chi2 %.1f -> %.1f\n",
+      value(naive, "static_friction"), gamma, spec.truth.surface_energy, mu,
+      spec.truth.static_friction, d.rounds.front().base.chi2_holdout, d.final_fit.chi2_holdout);
   EXPECT_NEAR(mu, spec.truth.static_friction, 0.25 * spec.truth.static_friction);
   // located: the withdrawal (pull-off) of the compression test is flagged in the baseline
   bool pull_off = false;
   for (const PhaseStat& p : d.rounds.front().phases)
     pull_off = pull_off || (p.kind == Kind::compression && p.phase == "pull-off" && p.flagged);
   EXPECT_TRUE(pull_off);
+  // ... and the bounces of the lower drop (lower impact speeds, where adhesion takes more)
+  bool bounces = false;
+  for (const PhaseStat& p : d.rounds.front().phases)
+    bounces = bounces || (p.condition == "drop 50 mm" &&
+                          p.phase.find("rebound") != std::string::npos && p.flagged);
+  EXPECT_TRUE(bounces);
   // held out: the accepted refit improves the held-out replicates, interval above zero
   const Refit* accepted = nullptr;
   for (const Refit& r : d.rounds.front().refits)
@@ -103,6 +115,11 @@ TEST(DiagnosisTwins, ConcealedPlasticityIsNamed) {
   const Diagnosis d = diagnose(build_features(set, Holdout::replicates), model, quick());
   ASSERT_FALSE(d.accepted.empty()) << d.verdict;
   EXPECT_EQ(d.accepted.front(), "plasticity") << d.verdict;
+  std::printf(
+      "plasticity: naive drop-only restitution %.3f; diagnosed plasticity ratio %.3f "
+      "(truth 0.5), restitution %.3f (truth %.3f)\n",
+      value(naive, "restitution"), value(d.final_fit, "plasticity_ratio"),
+      value(d.final_fit, "restitution"), spec.truth.restitution);
   EXPECT_NEAR(value(d.final_fit, "plasticity_ratio"), 0.5, 0.125);
   EXPECT_NEAR(value(d.final_fit, "restitution"), spec.truth.restitution,
               0.25 * spec.truth.restitution);
@@ -139,5 +156,6 @@ TEST(DiagnosisTwins, NullCaseNothingMissingIn19Of20Seeds) {
   b.join();
   std::string all;
   for (const std::string& v : verdicts) all += v + "\n";
+  std::printf("null case: nothing missing in %d of 20 seeds\n", nothing.load());
   EXPECT_GE(nothing.load(), 19) << all;
 }
