@@ -15,21 +15,28 @@ Progress::Progress(std::string label, double total_time, bool enabled)
     : label_(std::move(label)),
       total_(total_time),
       enabled_(enabled),
-      tty_(::isatty(2) != 0),  // a log file gets the "done" lines only
+      tty_(::isatty(2) != 0),
       start_(std::chrono::steady_clock::now()),
       last_(start_) {}
 
 void Progress::update(double t, const std::string& extra) {
-  if (!enabled_ || !tty_) return;
+  if (!enabled_) return;
+  // A terminal gets a line rewritten twice a second; a log file (a cluster job, a sweep) a new
+  // line every 30 s, so a long run shows it is alive without flooding the log.
   const auto now = std::chrono::steady_clock::now();
-  if (open_ && now - last_ < std::chrono::milliseconds(500)) return;
+  const auto every = tty_ ? std::chrono::milliseconds(500) : std::chrono::milliseconds(30000);
+  if (now - last_ < every && (open_ || !tty_)) return;
   last_ = now;
   open_ = true;
   const double elapsed = std::chrono::duration<double>(now - start_).count();
   const double frac = total_ > 0 ? std::min(1.0, t / total_) : 0.0;
   const double eta = frac > 0 ? elapsed * (1 - frac) / frac : 0.0;
-  std::fprintf(stderr, "\r  %s  t = %.4f s  %3.0f%%  eta %4.0f s  %s\033[K", label_.c_str(), t,
-               100 * frac, eta, extra.c_str());
+  if (tty_)
+    std::fprintf(stderr, "\r  %s  t = %.4f s  %3.0f%%  eta %4.0f s  %s\033[K", label_.c_str(), t,
+                 100 * frac, eta, extra.c_str());
+  else
+    std::fprintf(stderr, "  %s  t = %.4f s  %3.0f%%  eta %4.0f s  %s\n", label_.c_str(), t,
+                 100 * frac, eta, extra.c_str());
   std::fflush(stderr);
 }
 

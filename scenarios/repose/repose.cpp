@@ -4,7 +4,8 @@
 // paper measures, and repose_angle_particles_deg from the positions) and a recording set.
 //
 // `repose --image PHOTO.png [--annotated OUT.png]` measures a photograph of a real pile with
-// the same routine and prints the angle (no simulation).
+// the same routine and prints the angle (no simulation); `repose --pile SPHERES.csv` measures a
+// pile saved by an earlier run (repose_trial<k>_spheres.csv) both ways.
 #include <CLI/CLI.hpp>
 #include <chrono>
 #include <cmath>
@@ -32,18 +33,25 @@ nlohmann::ordered_json mean_sd(const std::vector<double>& v) {
 void write_profile_png(const std::filesystem::path& path, const repose::ParticleAngle& a,
                        double surface_z) {
   io::PlotSpec p;
-  p.title = "repose: highest particle surface per radial bin";
+  p.title = "repose: the pile's surface from the particle positions";
   p.x_label = "radius from the cylinder axis (mm)";
-  p.y_label = "surface height above the bed (mm)";
-  io::Series s{"surface (bin maximum)", {}, {}, io::Series::Style::Points};
+  p.y_label = "height above the bed (mm)";
+  io::Series s{"highest particle top per radial bin", {}, {}, io::Series::Style::Points};
   for (std::size_t k = 0; k < a.bin_r.size(); ++k)
     if (!std::isnan(a.bin_h[k])) {
       s.x.push_back(1e3 * a.bin_r[k]);
       s.y.push_back(1e3 * (a.bin_h[k] - surface_z));
     }
   p.series.push_back(s);
+  io::Series o{"outline of the four sectors between the cuts", {}, {}, io::Series::Style::Points};
+  for (std::size_t k = 0; k < a.outline_r.size(); k += 4) {  // every 4th level is plenty
+    o.x.push_back(1e3 * a.outline_r[k]);
+    o.y.push_back(1e3 * (a.outline_h[k] - surface_z));
+  }
+  p.series.push_back(o);
   char label[96];
-  std::snprintf(label, sizeof label, "fit on the straight part: %.2f deg", a.angle_deg);
+  std::snprintf(label, sizeof label, "pooled fit %.2f deg (angle: mean of the sectors %.2f)",
+                a.fit.angle_deg, a.angle_deg);
   io::Series f{label, {}, {}, io::Series::Style::Line};
   for (double r : {a.fit.x_min, a.fit.x_max}) {
     f.x.push_back(1e3 * r);
@@ -62,6 +70,22 @@ int measure_photo(const std::string& photo, const std::string& annotated) {
   return 0;
 }
 
+/// The pile's figures: both views with their fits, the radial profile; prints both angles.
+repose::PileMeasure measure_and_draw(const repose::PileSpheres& pile,
+                                     const repose::ReposeSpec& spec,
+                                     const std::filesystem::path& out, const std::string& tag,
+                                     const std::string& caption) {
+  const repose::PileMeasure m =
+      repose::measure_pile(pile.spheres, pile.surface_z, pile.half_width, spec);
+  repose::write_png_grey(out / (tag + "_side_y.png"), m.image_y);
+  repose::write_annotated_png(out / (tag + "_fit_y.png"), m.image_y, m.view_y,
+                              "view along y, " + caption);
+  repose::write_annotated_png(out / (tag + "_fit_x.png"), m.image_x, m.view_x,
+                              "view along x, " + caption);
+  write_profile_png(out / (tag + "_profile.png"), m.particles, pile.surface_z);
+  return m;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -71,6 +95,11 @@ int main(int argc, char** argv) {
   std::string photo, annotated;
   app.add_option("--image", photo, "measure this PNG of a real pile instead of simulating");
   app.add_option("--annotated", annotated, "with --image: write the image with the fit drawn");
+  std::string pile_file;
+  app.add_option("--pile", pile_file,
+                 "measure a pile saved by an earlier run (<out>/repose_trial<k>_spheres.csv) "
+                 "both ways instead of simulating; the measuring options come from the preset "
+                 "and --set");
   CLI11_PARSE(app, argc, argv);
   try {
     if (!photo.empty()) return measure_photo(photo, annotated);
@@ -79,6 +108,14 @@ int main(int argc, char** argv) {
     s.config.finish();
     const auto out = opt.out_dir();
     std::filesystem::create_directories(out);
+    if (!pile_file.empty()) {
+      const repose::PileSpheres pile = repose::read_pile_csv(pile_file);
+      const repose::PileMeasure m = measure_and_draw(pile, spec, out, "pile", pile_file);
+      std::printf("%s: %zu spheres; image %.2f deg (views %.2f, %.2f), particles %.2f deg\n",
+                  pile_file.c_str(), pile.spheres.size(), m.image_deg, m.view_y.angle_deg,
+                  m.view_x.angle_deg, m.particles_deg);
+      return 0;
+    }
     const auto wall0 = std::chrono::steady_clock::now();
     const scenario::Bed bed =
         scenario::prepare_bed(s.bed_spec, s.params_for_bed, opt.cache(), !opt.quiet);
@@ -115,15 +152,17 @@ int main(int argc, char** argv) {
       loop.close();
       dt = w.dt();
       steps += w.step_count();
-      const repose::PileMeasure m =
-          repose::measure_pile(run.spheres(w), run.surface_z(), half, spec);
       const std::string tag = "repose_trial" + std::to_string(k);
-      repose::write_png_grey(out / (tag + "_side_y.png"), m.image_y);
-      repose::write_annotated_png(out / (tag + "_fit_y.png"), m.image_y, m.view_y,
-                                  "view along y, " + std::string(scenario::to_string(s.contacts)));
-      repose::write_annotated_png(out / (tag + "_fit_x.png"), m.image_x, m.view_x,
-                                  "view along x, " + std::string(scenario::to_string(s.contacts)));
-      write_profile_png(out / (tag + "_profile.png"), m.particles, run.surface_z());
+      repose::PileSpheres pile;
+      pile.surface_z = run.surface_z();
+      pile.half_width = half;
+      for (const repose::Particle& p : run.spheres(w))
+        if (p.x.z() + p.r > pile.surface_z - 0.003) pile.spheres.push_back(p);
+      repose::write_pile_csv(out / (tag + "_spheres.csv"), pile,
+                             {"repose pile, trial " + std::to_string(k) + ", " +
+                              std::string(scenario::to_string(s.contacts)) + " contacts"});
+      const repose::PileMeasure m =
+          measure_and_draw(pile, spec, out, tag, std::string(scenario::to_string(s.contacts)));
       img_deg.push_back(m.image_deg);
       part_deg.push_back(m.particles_deg);
       rec.rows.push_back({static_cast<double>(k), m.image_deg});

@@ -35,10 +35,12 @@ struct ReposeSpec {
   std::uint64_t fill_seed = 1;
   double px_per_mm = 20.0;  ///< side-view resolution (unit: px/mm)
   double apex_trim = 0.15, toe_trim = 0.10;
-  double bin_width = 0.0;  ///< radial bins (unit: m); 0: twice the median sphere radius
+  double bin_width = 0.0;        ///< radial bins (unit: m); 0: twice the median sphere radius
+  int sectors_per_quadrant = 2;  ///< narrow sectors of the positions method, per quadrant
   /// Reads repose.{cylinder_diameter_mm, cylinder_height_mm, seed_mass_g, soil_mass_g,
   /// lift_speed_mm_s, lift_height_mm, fill_time_s, after_time_s, bed_motion,
-  /// bed_keep_depth_mm, trials, fill_seed, px_per_mm, apex_trim, toe_trim, bin_width_mm}.
+  /// bed_keep_depth_mm, trials, fill_seed, px_per_mm, apex_trim, toe_trim, bin_width_mm,
+  /// sectors_per_quadrant}.
   static ReposeSpec read(scenario::Config& c);
 };
 
@@ -75,5 +77,21 @@ struct PileMeasure {
 
 PileMeasure measure_pile(const std::vector<Particle>& spheres, double surface_z, double half_width,
                          const ReposeSpec& spec);
+
+/// A pile as data: every sphere whose top is above `surface_z - 3 mm` (the side views' window),
+/// with the bed's surface height and the half width the views span, so a pile can be measured
+/// again later (`repose --pile FILE`) or kept as a test case.
+struct PileSpheres {
+  std::vector<Particle> spheres;
+  double surface_z = 0.0;   ///< (unit: m)
+  double half_width = 0.0;  ///< (unit: m)
+};
+
+/// CSV: comment lines `# surface_z_m = <v>` and `# half_width_m = <v>`, the header
+/// `x_m,y_m,z_m,r_m`, one sphere per row (SI units).
+void write_pile_csv(const std::filesystem::path& path, const PileSpheres& pile,
+                    const std::vector<std::string>& comments = {});
+/// Strict reader of write_pile_csv's format; InputError naming file, line and column.
+PileSpheres read_pile_csv(const std::filesystem::path& path);
 
 }  // namespace seedsim::repose

@@ -395,25 +395,39 @@ ParticleAngle measure_particles(const std::vector<Particle>& particles,
     if (rr <= o.max_radius) rmax = std::max(rmax, rr);
   }
   const int nb = static_cast<int>(rmax / bin) + 1;
-  // Surface per bin and per sector: the highest particle top.
+  // Surface per bin and per sector: the highest particle top. Sectors: `sectors_per_quadrant`
+  // narrow ones in each quadrant centred on +x, +y, -x, -y (the flanks of the side views along
+  // y and along x); index 0 of top/at_r is all of them together.
   // The abscissa of a bin is the radius of its highest particle, not the bin's middle: near the
   // axis a bin holds few particles, and the middle would bias the slope low.
-  std::vector<std::vector<double>> top(5, std::vector<double>(static_cast<std::size_t>(nb), kNaN));
-  std::vector<std::vector<double>> at_r(5, std::vector<double>(static_cast<std::size_t>(nb), kNaN));
+  const int per_q = std::max(1, o.sectors_per_quadrant);
+  const int ns = 4 * per_q;
+  const auto nsz = static_cast<std::size_t>(ns);
+  std::vector<std::vector<double>> top(nsz + 1,
+                                       std::vector<double>(static_cast<std::size_t>(nb), kNaN));
+  std::vector<std::vector<double>> at_r(nsz + 1,
+                                        std::vector<double>(static_cast<std::size_t>(nb), kNaN));
+  // Members of each sector's bins (radius from the axis, centre height, sphere radius).
+  struct Member {
+    double r, z, a;
+  };
+  std::vector<std::vector<std::vector<Member>>> members(
+      nsz, std::vector<std::vector<Member>>(static_cast<std::size_t>(nb)));
   for (const Particle& p : particles) {
     const Eigen::Vector2d d = p.x.head<2>() - out.axis;
     const double rr = d.norm();
     if (rr > o.max_radius) continue;
     const auto k = static_cast<std::size_t>(rr / bin);
     const double z = p.x.z() + p.r;
-    // Sectors centred on +x, +y, -x, -y (the flanks of the side views along y and along x).
-    double ang = std::atan2(d.y(), d.x()) + 0.25 * M_PI;
+    double ang = std::atan2(d.y(), d.x()) + 0.25 * M_PI;  // quadrant 0 centred on +x
     if (ang < 0) ang += 2 * M_PI;
-    const auto sec = static_cast<std::size_t>(std::min(3.0, std::floor(ang / (0.5 * M_PI)))) + 1;
-    for (std::size_t s : {std::size_t{0}, sec})
-      if (std::isnan(top[s][k]) || z > top[s][k]) {
-        top[s][k] = z;
-        at_r[s][k] = rr;
+    const auto sec =
+        static_cast<std::size_t>(std::min(ns - 1.0, std::floor(ang / (2 * M_PI / ns)))) + 1;
+    members[sec - 1][k].push_back({rr, p.x.z(), p.r});
+    for (std::size_t sc : {std::size_t{0}, sec})
+      if (std::isnan(top[sc][k]) || z > top[sc][k]) {
+        top[sc][k] = z;
+        at_r[sc][k] = rr;
       }
   }
   out.bin_r.resize(static_cast<std::size_t>(nb));
@@ -431,14 +445,18 @@ ParticleAngle measure_particles(const std::vector<Particle>& particles,
   if (height <= 2.0 * bin) throw std::invalid_argument("repose particles: pile too low");
   const double toe = out.base_z + o.toe_trim * height;
   const double cut = out.apex_z - o.apex_trim * height;
-  // Per 90-degree sector (centred on +x, +y, -x, -y), the bins' surface between the cuts, from
-  // the sector's highest bin outwards (a flat or cratered top inside it is left out); the
-  // pile's angle is the mean of the sectors, the overall `fit` pools their points.
-  std::vector<double> all_x, all_h;
-  double lo = 90.0, hi = 0.0, sum = 0.0;
-  int n_ok = 0;
-  for (int sct = 0; sct < 4; ++sct) {
-    std::vector<double> sx, sh;
+  // Per narrow sector, the outer outline between the cuts, from the sector's highest bin
+  // outwards (a flat or cratered top inside it is left out), one level at a time as the image
+  // method reads each flank of its silhouette, so that both sample a flank evenly in height.
+  // At each level: the farthest bin still reaching it (walking out from the sector's top, one
+  // empty bin crossed), and in it and the two bins inside it the farthest point of any sphere
+  // cut by the level (its centre's radius plus the half chord at that height): the radial
+  // outline of the spheres, not the bin's quantised radius.
+  const double step = 0.05 * bin;
+  const int levels = cut > toe ? static_cast<int>((cut - toe) / step) + 1 : 0;
+  std::vector<std::vector<double>> outline(nsz,
+                                           std::vector<double>(static_cast<std::size_t>(levels)));
+  for (int sct = 0; sct < ns; ++sct) {
     const auto& th = top[static_cast<std::size_t>(sct + 1)];
     int k0 = 0;  // the sector's highest bin
     for (int k = 0; k < nb; ++k)
@@ -446,32 +464,67 @@ ParticleAngle measure_particles(const std::vector<Particle>& particles,
           (std::isnan(th[static_cast<std::size_t>(k0)]) ||
            th[static_cast<std::size_t>(k)] > th[static_cast<std::size_t>(k0)]))
         k0 = k;
-    // From the sector's highest bin outwards: every bin between the cuts, up to the toe.
-    int gap = 0;
-    for (int k = k0; k < nb; ++k) {
-      const double v = th[static_cast<std::size_t>(k)];
-      if (std::isnan(v)) {
-        if (++gap > 1) break;
-        continue;
+    const auto& mem = members[static_cast<std::size_t>(sct)];
+    for (int i = 0; i < levels; ++i) {
+      const double level = toe + i * step;
+      double& best = outline[static_cast<std::size_t>(sct)][static_cast<std::size_t>(i)];
+      best = kNaN;
+      int reach = -1, gap = 0;
+      for (int k = k0; k < nb; ++k) {
+        const double v = th[static_cast<std::size_t>(k)];
+        if (std::isnan(v)) {
+          if (++gap > 1) break;
+          continue;
+        }
+        gap = 0;
+        if (v < level) break;
+        reach = k;
       }
-      gap = 0;
-      if (v < toe) break;
-      if (v <= cut) {
-        sx.push_back(at_r[static_cast<std::size_t>(sct + 1)][static_cast<std::size_t>(k)]);
-        sh.push_back(v);
-      }
+      if (reach < 0) continue;
+      for (int k = std::max(k0, reach - 2); k <= reach; ++k)
+        for (const Member& m : mem[static_cast<std::size_t>(k)]) {
+          const double dz = level - m.z;
+          if (std::abs(dz) > m.a) continue;
+          const double x = m.r + std::sqrt(m.a * m.a - dz * dz);
+          if (std::isnan(best) || x > best) best = x;
+        }
     }
-    out.sector_deg[sct] = fit_line(sx, sh).angle_deg;
-    all_x.insert(all_x.end(), sx.begin(), sx.end());
-    all_h.insert(all_h.end(), sh.begin(), sh.end());
-    if (!std::isnan(out.sector_deg[sct])) {
-      lo = std::min(lo, out.sector_deg[sct]);
-      hi = std::max(hi, out.sector_deg[sct]);
-      sum += out.sector_deg[sct];
+  }
+  // Per quadrant and level, the median of its sectors' outlines (at least half of them must
+  // reach the level): the farthest sphere over a wide sector is an extreme value, largest at
+  // the toe where the pile is most ragged (one seed rolled out), which flattened the fit by
+  // 3-4 degrees against the image on a medium pile; the median over narrow sectors is the
+  // pile's typical outline, and on a cone it is the cone's. A line per quadrant; the pile's
+  // angle is the mean of the quadrants, the overall `fit` pools their points.
+  std::vector<double> all_x, all_h;
+  double lo = 90.0, hi = 0.0, sum = 0.0;
+  int n_ok = 0;
+  for (int q = 0; q < 4; ++q) {
+    std::vector<double> qx, qh, vals;
+    for (int i = 0; i < levels; ++i) {
+      vals.clear();
+      for (int j = 0; j < per_q; ++j) {
+        const double v =
+            outline[static_cast<std::size_t>(q * per_q + j)][static_cast<std::size_t>(i)];
+        if (!std::isnan(v)) vals.push_back(v);
+      }
+      if (2 * static_cast<int>(vals.size()) < per_q || vals.empty()) continue;
+      qx.push_back(percentile(vals, 0.5));
+      qh.push_back(toe + i * step);
+    }
+    out.sector_deg[q] = fit_line(qx, qh).angle_deg;
+    all_x.insert(all_x.end(), qx.begin(), qx.end());
+    all_h.insert(all_h.end(), qh.begin(), qh.end());
+    if (!std::isnan(out.sector_deg[q])) {
+      lo = std::min(lo, out.sector_deg[q]);
+      hi = std::max(hi, out.sector_deg[q]);
+      sum += out.sector_deg[q];
       ++n_ok;
     }
   }
   out.fit = fit_line(all_x, all_h);
+  out.outline_r = all_x;
+  out.outline_h = all_h;
   if (n_ok == 0)
     throw std::invalid_argument("repose particles: fewer than 3 levels on the straight part");
   out.angle_deg = sum / n_ok;

@@ -100,18 +100,28 @@ struct ParticleFitOptions {
   Eigen::Vector2d axis{std::numeric_limits<double>::quiet_NaN(),
                        std::numeric_limits<double>::quiet_NaN()};
   double max_radius = std::numeric_limits<double>::infinity();  ///< ignore particles beyond
+  /// Narrow sectors per quadrant; at each level a quadrant's outline is the median of its
+  /// sectors' outlines. Two biases pull opposite ways: over a wide sector the farthest sphere
+  /// is an extreme value, largest at the ragged toe, which flattens the fit (1 per quadrant:
+  /// 23.6 degrees on the medium pile whose image reads 27.1); in a narrow sector near the apex
+  /// few spheres sample the surface, the outline falls inside it there, which also flattens the
+  /// fit (4 per quadrant: cones of 25 and 35 degrees read 1.1 degrees low). 2 per quadrant
+  /// (45-degree sectors): cones within 0.7 degrees, the medium pile 26.2 degrees.
+  int sectors_per_quadrant = 2;
 };
 
 struct ParticleAngle {
   LineFit fit;  ///< x = radius from the axis (m), h = surface height (m)
   double angle_deg = std::numeric_limits<double>::quiet_NaN();
-  /// The same fit in four 90-degree sectors about the axis: their spread says how round the
-  /// pile is (unit: deg; NaN for a sector with too few bins).
+  /// The mean of the sector fits in each 90-degree quadrant about the axis (centred on +x, +y,
+  /// -x, -y): their spread says how round the pile is (unit: deg; NaN: no sector fitted).
   double sector_deg[4] = {0, 0, 0, 0};
   double spread_deg = 0.0;  ///< half the range of the sector angles
   Eigen::Vector2d axis{0, 0};
   double base_z = 0.0, apex_z = 0.0;
   std::vector<double> bin_r, bin_h;  ///< all bins (NaN height: empty)
+  /// The outline points the sector fits used, pooled (radius, height; unit: m).
+  std::vector<double> outline_r, outline_h;
 };
 
 /// Throws std::invalid_argument when there are too few bins on the straight part.
