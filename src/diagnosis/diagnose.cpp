@@ -193,22 +193,46 @@ Model read_model(const std::filesystem::path& file) {
 }
 
 Fit fit_model(const FeatureSet& fs, const Model& m, const DiagnoseOptions& o,
-              const ModelParams* start) {
+              const ModelParams* start, const std::vector<ModelParams>& scan) {
   const long evals0 = fs.evaluations;
   const std::vector<ParameterInfo> info = free_parameters(m);
   const std::size_t k = info.size();
   Objective obj{&fs, &info, m.params, std::numeric_limits<double>::infinity(), {}};
   std::mt19937 rng(o.seed);
   std::uniform_real_distribution<double> uni(0.1, 0.9);
-  for (int s = 0; s < o.starts; ++s) {
+  auto to_uvec = [&](const ModelParams& p) {
     std::vector<double> u(k);
-    const ModelParams& st = start ? *start : m.params;
     for (std::size_t i = 0; i < k; ++i)
-      u[i] = s == 0 ? std::clamp(to_u(info[i], st.*(info[i].field)), 0.0, 1.0) : uni(rng);
-    if (s == 1 && !obj.best_u.empty()) {
-      // the second start perturbs the best point so far (a cheap local restart)
+      u[i] = std::clamp(to_u(info[i], p.*(info[i].field)), 0.0, 1.0);
+    return u;
+  };
+  // Preferred starts: the given one, then the best two points of the scan (one simulation each;
+  // a cheap global look along the directions the caller knows matter).
+  std::vector<std::vector<double>> seeds = {to_uvec(start ? *start : m.params)};
+  if (!scan.empty()) {
+    std::vector<std::pair<double, std::vector<double>>> scored;
+    for (const ModelParams& p : scan) {
+      std::vector<double> u = to_uvec(p);
+      std::vector<double> unused;
+      scored.push_back({objective(u, unused, &obj), u});
+    }
+    std::sort(scored.begin(), scored.end(),
+              [](const auto& a, const auto& b) { return a.first < b.first; });
+    for (std::size_t i = 0; i < std::min<std::size_t>(2, scored.size()); ++i)
+      seeds.push_back(scored[i].second);
+  }
+  const int runs = std::max(o.starts, static_cast<int>(seeds.size()) + 1);
+  for (int s = 0; s < runs; ++s) {
+    std::vector<double> u(k);
+    const std::size_t si = s == 0 ? 0 : static_cast<std::size_t>(s - 1);
+    if (s != 1 && si < seeds.size()) {
+      u = seeds[s == 0 ? 0 : si];
+    } else if (s == 1 && !obj.best_u.empty()) {
+      // the second run perturbs the best point so far (a cheap local restart)
       for (std::size_t i = 0; i < k; ++i)
         u[i] = std::clamp(obj.best_u[i] + 0.1 * (uni(rng) - 0.5), 0.0, 1.0);
+    } else {
+      for (std::size_t i = 0; i < k; ++i) u[i] = uni(rng);
     }
     nlopt::opt opt(nlopt::LN_BOBYQA, static_cast<unsigned>(k));
     opt.set_lower_bounds(std::vector<double>(k, 0.0));
@@ -498,9 +522,31 @@ Diagnosis diagnose(FeatureSet fs, const Model& initial, const DiagnoseOptions& o
           }
       }
       mj.params.*(m.parameter.field) = m.null_value;
+      // the scan: phi on a geometric grid over its range, with the baseline as fitted and with
+      // its compensation undone in proportion
+      std::vector<ModelParams> scan;
+      for (int g = 0; g < 12; ++g) {
+        const double lo = m.null_value + m.probe_step, hi = m.parameter.upper;
+        const double phi = m.on_boundary
+                               ? lo * std::pow(hi / lo, g / 11.0)
+                               : m.parameter.lower * std::pow(hi / m.parameter.lower, g / 11.0);
+        for (int undo = 0; undo < 2; ++undo) {
+          ModelParams q = base.model.params;
+          q.*(m.parameter.field) = phi;
+          if (undo) {
+            const double ref = std::max(std::max(c.estimate, c.mde), 1e-300);
+            for (const Compensation& cp : c.compensation)
+              for (const ParameterInfo& pi : baseline_parameters())
+                if (pi.name == cp.parameter)
+                  q.*(pi.field) = std::clamp(q.*(pi.field) - cp.shift * (phi - m.null_value) / ref,
+                                             pi.lower, pi.upper);
+          }
+          scan.push_back(q);
+        }
+      }
       Refit rf;
       rf.name = c.name;
-      rf.fit = fit_model(F, mj, o, &start);
+      rf.fit = fit_model(F, mj, o, &start, scan);
       if (rf.fit.chi2 > base.chi2) {
         // the refit must contain the baseline (phi at its null): restart from there
         ModelParams st2 = base.model.params;

@@ -130,9 +130,10 @@ struct Diagnosis {
 };
 
 /// Fits the model's free parameters to the fitted features. `start` (optional) overrides the
-/// start of the first optimiser run.
+/// start of the first optimiser run; the best two points of `scan` (one simulation each) start
+/// two more runs, before the perturbed and the random ones.
 Fit fit_model(const FeatureSet& fs, const Model& m, const DiagnoseOptions& o,
-              const ModelParams* start = nullptr);
+              const ModelParams* start = nullptr, const std::vector<ModelParams>& scan = {});
 
 /// Runs the whole pipeline.
 Diagnosis diagnose(FeatureSet fs, const Model& initial, const DiagnoseOptions& o);

@@ -508,12 +508,16 @@ std::vector<double> FeatureSet::simulate(const ModelParams& p) const {
       const DropTrajectory d = simulate_drop(p, seed, c.drop_height, c.vx0, r.time);
       // the same first-flight estimator as on the recording; apexes from the simulation's
       // exact events (the recording's parabola vertices estimate the same quantity)
-      double accel = kNaN, t_imp = kNaN, roll = kNaN;
+      // The rest height is estimated from the simulated track as from the recording (the seed
+      // rests R - delta_rest above the soil, not R: 9 um here, about one pixel-noise SD of an
+      // apex estimate, so taking R biased every apex and the landing time).
+      double accel = kNaN, t_imp = kNaN, roll = kNaN, z_rest = seed.radius;
       try {
-        const DropValues v = drop_values(r.time, d.x, d.z, c.rest_offset, seed.radius, r.path);
+        const DropValues v = drop_values(r.time, d.x, d.z, c.rest_offset, -1.0, r.path);
         accel = v.accel;
         t_imp = v.t_impact;
         roll = v.roll;
+        z_rest = v.z_rest;
       } catch (const InputError&) {
         // a parameter set far off (e.g. the seed still bouncing): leave the NaNs, which the
         // objective turns into a large penalty
@@ -521,7 +525,9 @@ std::vector<double> FeatureSet::simulate(const ModelParams& p) const {
       o[0] = accel;
       o[1] = t_imp;
       for (int k = 0; k < c.n_apex; ++k)
-        o[2 + k] = k < static_cast<int>(d.apex.size()) ? d.apex[static_cast<std::size_t>(k)] : 0.0;
+        o[2 + k] = k < static_cast<int>(d.apex.size())
+                       ? d.apex[static_cast<std::size_t>(k)] + seed.radius - z_rest
+                       : 0.0;
       o[2 + c.n_apex] = roll;
     }
   }

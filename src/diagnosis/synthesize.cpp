@@ -121,7 +121,8 @@ RecordingSet synthesize(const TwinSpec& spec) {
       SeedSpec s;
       replicate(p, s);
       r.trials.push_back(t);
-      r.angle_deg.push_back(quantise(simulate_slide(p, s) + mm.angle_noise * rng.normal(), 0.1));
+      r.angle_deg.push_back(
+          quantise(simulate_slide(p, s) + mm.angle_noise * rng.normal(), mm.angle_quantum));
     }
     set.recordings.push_back(std::move(r));
   }
@@ -191,7 +192,8 @@ TwinSpec read_twin_spec(const std::filesystem::path& file) {
           {"release_jitter_mm", {&m.release_jitter, 1e-3}},
           {"release_vx_m_s", {&m.release_vx, 1}},
           {"release_vx_scatter_m_s", {&m.release_vx_scatter, 1}},
-          {"angle_noise_deg", {&m.angle_noise, 1}}};
+          {"angle_noise_deg", {&m.angle_noise, 1}},
+          {"angle_quantum_deg", {&m.angle_quantum, 1}}};
       for (const auto& [kk, n] : *node.as_table()) {
         const std::string e(kk.str());
         const auto it =

@@ -32,6 +32,7 @@ struct MeasurementModel {
   double release_vx = 0.02;           ///< horizontal release speed (unit: m/s)
   double release_vx_scatter = 0.003;  ///< its SD (unit: m/s)
   double angle_noise = 0.2;           ///< slip-angle reading SD (unit: deg)
+  double angle_quantum = 0.1;         ///< slip-angle reading resolution (unit: deg)
 };
 
 struct CompressionPlan {

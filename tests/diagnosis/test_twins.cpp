@@ -5,9 +5,11 @@
 #include <atomic>
 #include <cmath>
 #include <cstdio>
+#include <fstream>
 #include <thread>
 
 #include "diagnosis/diagnose.h"
+#include "diagnosis/report.h"
 #include "diagnosis/synthesize.h"
 
 using namespace seedsim::diag;
@@ -86,12 +88,46 @@ TEST(DiagnosisTwins, ConcealedAdhesionIsLocatedNamedAndRecovered) {
   EXPECT_TRUE(accepted->holdout_available);
   EXPECT_GT(accepted->holdout_lo, 0.0);
   EXPECT_LT(d.final_fit.chi2_holdout, 0.5 * d.rounds.front().base.chi2_holdout);
+  // the report: JSON with the catalogue's names, Markdown, one overlay per condition
+  const auto out = std::filesystem::temp_directory_path() / "seedsim_diag_twin_report";
+  std::filesystem::remove_all(out);
+  write_report(d, out);
+  std::ifstream js(out / "diagnosis.json");
+  const nlohmann::json j = nlohmann::json::parse(js);
+  EXPECT_EQ(j["accepted"][0]["mechanism"], "normal_adhesion");
+  EXPECT_TRUE(std::filesystem::exists(out / "diagnosis.md"));
+  for (std::size_t i = 1; i <= d.features.conditions.size(); ++i)
+    EXPECT_TRUE(std::filesystem::exists(out / ("overlay_" + std::to_string(i) + ".png")));
   // the report says where it hides: the slide, by friction
   bool said = false;
   for (const std::string& s : d.concealment)
     said = said || (s.find("normal_adhesion is concealed in the slide") != std::string::npos &&
                     s.find("static_friction") != std::string::npos);
   EXPECT_TRUE(said);
+}
+
+TEST(DiagnosisTwins, IdentityTwinIsRecovered) {
+  // A twin without scatter, offsets or quantisation and with small white noise: the truth fits
+  // (chi2/n ~ 1 at most; no bias between the recording's and the simulation's feature
+  // estimators) and a fit from a distant start finds it (STYLE.md: a calibration loop is first
+  // tested on an identity model).
+  TwinSpec spec = read_twin_spec(kExample / "twin.toml");
+  spec.truth.surface_energy = 0.0;
+  spec.measurement =
+      MeasurementModel{1e-3, 0, 0, 200, 0, 1e-5, 500, 0, 0, 0, 0, 0, 0.02, 0, 0.02, 0};
+  const FeatureSet fs = build_features(synthesize(spec), Holdout::none);
+  const std::vector<double> at_truth = fs.simulate(spec.truth);
+  double chi2 = 0;
+  for (std::size_t f = 0; f < fs.features.size(); ++f)
+    chi2 += std::pow((fs.features[f].observed - at_truth[f]) / fs.features[f].sigma, 2);
+  EXPECT_LT(chi2 / static_cast<double>(fs.features.size()), 2.0);
+  const Model model = read_model(kExample / "model.toml");  // a start far from the truth
+  const Fit fit = fit_model(fs, model, quick());
+  EXPECT_NEAR(value(fit, "effective_modulus"), spec.truth.effective_modulus,
+              0.01 * spec.truth.effective_modulus);
+  EXPECT_NEAR(value(fit, "restitution"), spec.truth.restitution, 0.005);
+  EXPECT_NEAR(value(fit, "static_friction"), spec.truth.static_friction, 0.005);
+  EXPECT_NEAR(value(fit, "plasticity_ratio"), spec.truth.plasticity_ratio, 0.005);
 }
 
 TEST(DiagnosisTwins, ConcealedPlasticityIsNamed) {
@@ -157,5 +193,8 @@ TEST(DiagnosisTwins, NullCaseNothingMissingIn19Of20Seeds) {
   std::string all;
   for (const std::string& v : verdicts) all += v + "\n";
   std::printf("null case: nothing missing in %d of 20 seeds\n", nothing.load());
+  for (std::size_t i = 0; i < verdicts.size(); ++i)
+    if (verdicts[i].rfind("Nothing missing", 0) != 0)
+      std::printf("  seed %zu: %s\n", 100 + i, verdicts[i].c_str());
   EXPECT_GE(nothing.load(), 19) << all;
 }
