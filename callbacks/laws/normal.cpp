@@ -6,19 +6,6 @@
 
 namespace seedsim::law {
 
-NormalResult hertz_normal(double e_star, double r_star, double delta) {
-  NormalResult r;
-  if (!(delta > 0.0)) return r;
-  const double k = (4.0 / 3.0) * e_star * std::sqrt(r_star);
-  const double s = std::sqrt(delta);
-  r.f_spring = k * delta * s;
-  r.k_tangent = 2.0 * e_star * std::sqrt(r_star * delta);
-  r.stored = 0.4 * k * delta * delta * s;  // integral of k d^1.5 from 0 to delta
-  r.limit_force = r.f_spring;
-  r.branch = Branch::hertz;
-  return r;
-}
-
 EepaConstants eepa_constants(const Interaction& p, double e_star, double r_star) {
   EepaConstants c;
   c.n = p.slope_exponent;
@@ -109,12 +96,6 @@ NormalResult eepa_normal(const EepaConstants& c, double delta, ContactHistory& h
   r.stored = eepa_stored_energy(c, delta, dp_stored);
   r.limit_force = r.branch == Branch::adhesive ? 0.0 : std::abs(r.f_spring + h.k_adh * dx - c.f0);
   return r;
-}
-
-double damping_coefficient(double beta, double mass_eff, double k_tangent, double slope_exponent) {
-  if (!(k_tangent > 0.0) || beta == 0.0) return 0.0;
-  const double prefactor = slope_exponent == 1.0 ? 2.0 : 2.0 * std::sqrt(5.0 / 6.0);
-  return -prefactor * beta * std::sqrt(mass_eff * k_tangent);
 }
 
 }  // namespace seedsim::law

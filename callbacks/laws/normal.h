@@ -2,6 +2,8 @@
 // Normal contact laws: Hertz-Mindlin (EDEM, no slip) and EEPA (Thakur et al. 2014; Morrissey
 // 2013). Pure functions of the parameters, the overlap and the contact's history.
 // Sign convention (eepa.md 9.2): overlap delta > 0, force > 0 repulsive, f0 <= 0 attractive.
+#include <cmath>
+
 #include "laws/history.h"
 #include "laws/parameters.h"
 
@@ -19,7 +21,19 @@ struct NormalResult {
 };
 
 /// F = (4/3) E* sqrt(R*) delta^(3/2); S_n = 2 E* sqrt(R* delta) (eepa.md 3).
-NormalResult hertz_normal(double e_star, double r_star, double delta);
+/// Inline (as damping_coefficient below): called once per contact and step, from the force loop.
+inline NormalResult hertz_normal(double e_star, double r_star, double delta) {
+  NormalResult r;
+  if (!(delta > 0.0)) return r;
+  const double k = (4.0 / 3.0) * e_star * std::sqrt(r_star);
+  const double s = std::sqrt(delta);
+  r.f_spring = k * delta * s;
+  r.k_tangent = 2.0 * e_star * std::sqrt(r_star * delta);
+  r.stored = 0.4 * k * delta * delta * s;  // integral of k d^1.5 from 0 to delta
+  r.limit_force = r.f_spring;
+  r.branch = Branch::hertz;
+  return r;
+}
 
 /// EEPA constants of one contact (they depend on R* and so on the pair of spheres).
 struct EepaConstants {
@@ -63,6 +77,11 @@ double eepa_stored_energy(const EepaConstants& c, double delta, double delta_p);
 /// a linear spring (n = 1, exact for the linear spring-dashpot, Thakur 2014 eq. 4). Using the
 /// tangent stiffness of the active branch (eepa.md 4.8 [Rec]) makes EEPA with lambda_p = 0 and
 /// no adhesion collapse exactly onto Hertz-Mindlin, damping included.
-double damping_coefficient(double beta, double mass_eff, double k_tangent, double slope_exponent);
+inline double damping_coefficient(double beta, double mass_eff, double k_tangent,
+                                  double slope_exponent) {
+  if (!(k_tangent > 0.0) || beta == 0.0) return 0.0;
+  const double prefactor = slope_exponent == 1.0 ? 2.0 : 2.0 * std::sqrt(5.0 / 6.0);
+  return -prefactor * beta * std::sqrt(mass_eff * k_tangent);
+}
 
 }  // namespace seedsim::law

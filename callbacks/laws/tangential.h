@@ -1,6 +1,9 @@
 #pragma once
 // Tangential spring with a Coulomb limit and viscous damping (EDEM Hertz-Mindlin; Thakur et al.
 // 2014 eq. 9-13 for EEPA), and the two rolling-resistance models of EDEM.
+#include <algorithm>
+#include <cmath>
+
 #include "laws/geometry.h"
 #include "laws/parameters.h"
 
@@ -8,7 +11,14 @@ namespace seedsim::law {
 
 /// Rotate a spring vector onto the tangent plane of `normal`, keeping its length (a rigid
 /// rotation of the contact frame must not change the stored force).
-Vec3 rotate_onto_plane(const Vec3& spring, const Vec3& normal);
+inline Vec3 rotate_onto_plane(const Vec3& spring, const Vec3& normal) {
+  const double len = spring.norm();
+  if (len == 0.0) return spring;
+  Vec3 t = spring - spring.dot(normal) * normal;
+  const double tl = t.norm();
+  if (tl <= 1e-14 * len) return Vec3::Zero();  // spring along the new normal: nothing tangential
+  return t * (len / tl);
+}
 
 struct TangentialResult {
   Vec3 force{0, 0, 0};  ///< on body i (unit: N)
@@ -22,8 +32,56 @@ struct TangentialResult {
 /// total form, a force (N) in the incremental form. k_t in N/m, c_t in N s/m, limit in N.
 /// While sliding no tangential damping acts (the force sits on the Coulomb limit); otherwise
 /// spring plus damping is clipped to the limit. After a slip only the elastic part is kept.
-TangentialResult tangential_step(TangentialSpring form, double k_t, double c_t, double limit,
-                                 const ContactGeometry& g, Vec3& spring);
+inline TangentialResult tangential_step(TangentialSpring form, double k_t, double c_t, double limit,
+                                        const ContactGeometry& g, Vec3& spring) {
+  TangentialResult r;
+  const Vec3& n = g.normal;
+  const Vec3 v_t = g.velocity - g.velocity.dot(n) * n;
+  const Vec3 ds = v_t * g.dt;
+  spring = rotate_onto_plane(spring, n);
+  Vec3 f_spring;
+  if (form == TangentialSpring::total_displacement) {
+    spring += ds;
+    f_spring = -k_t * spring;
+  } else {
+    spring -= k_t * ds;
+    f_spring = spring;
+  }
+  const double f_trial = f_spring.norm();
+  if (f_trial > limit) {
+    // Coulomb slip: keep the elastic part on the limit, dissipate limit * slip length.
+    r.sliding = true;
+    const double scale = f_trial > 0.0 ? limit / f_trial : 0.0;
+    f_spring *= scale;
+    if (k_t > 0.0) r.dissipated_sliding = limit * (f_trial - limit) / k_t;
+    if (form == TangentialSpring::total_displacement) {
+      spring = k_t > 0.0 ? Vec3(-f_spring / k_t) : Vec3::Zero();
+    } else {
+      spring = f_spring;
+    }
+    r.force = f_spring;
+  } else {
+    const Vec3 f_damp = -c_t * v_t;
+    Vec3 f = f_spring + f_damp;
+    const double fl = f.norm();
+    if (fl > limit && fl > 0.0) f *= limit / fl;
+    r.force = f;
+    r.dissipated_damping = -(f - f_spring).dot(v_t) * g.dt;
+  }
+  r.stored = k_t > 0.0 ? 0.5 * f_spring.squaredNorm() / k_t : 0.0;
+  return r;
+}
+
+namespace detail {
+inline Vec3 clipped_constant_torque(double magnitude, const Vec3& omega, double inertia,
+                                    double dt) {
+  const double w = omega.norm();
+  if (w == 0.0 || magnitude <= 0.0) return Vec3::Zero();
+  double m = magnitude;
+  if (inertia > 0.0) m = std::min(m, inertia * w / dt);
+  return -m * (omega / w);
+}
+}  // namespace detail
 
 struct RollingResult {
   Vec3 torque_i{0, 0, 0};   ///< on body i (unit: N m)
@@ -37,7 +95,17 @@ struct RollingResult {
 /// arm. The torque is clipped so it cannot reverse omega_i within one step on its own
 /// (|tau_i| <= I_i |omega_i| / dt with I_i the body's inertia about the contact point): without
 /// the clip a body at rest chatters about omega = 0 (eepa.md 6.1, 9.12).
-RollingResult rolling_constant_torque(double mu_r, double normal_force, const ContactGeometry& g);
+inline RollingResult rolling_constant_torque(double mu_r, double normal_force,
+                                             const ContactGeometry& g) {
+  RollingResult r;
+  const double f = std::abs(normal_force) * mu_r;
+  r.torque_i = detail::clipped_constant_torque(f * g.arm_i, g.omega_i, g.rolling_inertia_i, g.dt);
+  if (!g.j_is_wall) {
+    r.torque_j = detail::clipped_constant_torque(f * g.arm_j, g.omega_j, g.rolling_inertia_j, g.dt);
+  }
+  r.dissipated = -(r.torque_i.dot(g.omega_i) + r.torque_j.dot(g.omega_j)) * g.dt;
+  return r;
+}
 
 /// EDEM "Type C" elastic-plastic spring-dashpot (Ai et al. 2011 model C): k_r = 2.25 k_n mu_r^2
 /// R*^2 with k_n the tangent normal stiffness of the active branch, limit mu_r R* F_n, damping

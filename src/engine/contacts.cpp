@@ -23,6 +23,10 @@
 
 namespace seedsim {
 
+namespace {
+constexpr std::uint32_t kNewContact = 0xffffffffu;  ///< hist_src_: no history yet
+}  // namespace
+
 void World::report_pair_candidate(std::size_t sa, std::size_t sb) {
   std::size_t a = static_cast<std::size_t>(sphere_body_[sa]);
   std::size_t b = static_cast<std::size_t>(sphere_body_[sb]);
@@ -76,6 +80,19 @@ void World::rebuild_candidates() {
     c.key = r.key;
     c.sphere_a = r.sphere_a;
     c.other = r.other;
+    // R* and m* of the pair, once per list instead of once per contact and step (the same
+    // functions of the same constants, so the same bits).
+    const std::size_t ba = r.key.body_a;
+    const double mass_a = is_free(ba) ? mass_[ba] : std::numeric_limits<double>::infinity();
+    if (r.key.is_wall()) {
+      c.radius_eff = law::effective_radius(sphere_radius_[r.sphere_a], 0.0);
+      c.mass_eff = law::effective_mass(mass_a, std::numeric_limits<double>::infinity());
+    } else {
+      const std::size_t bb = r.key.body_b;
+      const double mass_b = is_free(bb) ? mass_[bb] : std::numeric_limits<double>::infinity();
+      c.radius_eff = law::effective_radius(sphere_radius_[r.sphere_a], sphere_radius_[r.other]);
+      c.mass_eff = law::effective_mass(mass_a, mass_b);
+    }
     if (r.tri >= 0) {
       c.tri_begin = static_cast<std::int32_t>(candidate_tris_.size());
       c.tri_count = 1;
@@ -177,6 +194,8 @@ void World::narrowphase_range(std::size_t begin, std::size_t end, std::vector<Ra
       c.point = sphere_pos_[sa] + (ra - 0.5 * c.overlap) * c.normal;
       c.radius_a = ra;
       c.radius_b = rb;
+      c.radius_eff = cd.radius_eff;
+      c.mass_eff = cd.mass_eff;
       out.push_back(c);
       continue;
     }
@@ -190,11 +209,17 @@ void World::narrowphase_range(std::size_t begin, std::size_t end, std::vector<Ra
                           static_cast<std::size_t>(cd.tri_count), local, r, mesh_points);
       for (std::size_t k = 0; k < mesh_points.size(); ++k) {
         out.push_back(wall_contact(s, w, mesh_points[k], static_cast<std::uint32_t>(k)));
+        out.back().radius_eff = cd.radius_eff;
+        out.back().mass_eff = cd.mass_eff;
       }
       continue;
     }
     const SurfacePoint sp = closest_on_analytic_wall(def, local);
-    if (sp.distance < r) out.push_back(wall_contact(s, w, sp, 0));
+    if (sp.distance < r) {
+      out.push_back(wall_contact(s, w, sp, 0));
+      out.back().radius_eff = cd.radius_eff;
+      out.back().mass_eff = cd.mass_eff;
+    }
   }
 }
 
@@ -236,9 +261,12 @@ void World::compute_forces() {
   if (candidates_stale()) rebuild_candidates();
   narrowphase();
 
-  // 3. merge with the previous step's contacts (both sorted by key)
+  // 3. merge with the previous step's contacts (both sorted by key). Only the index of each
+  // contact's history in the last step's table is recorded here; the law loop reads it from
+  // there and writes the updated record into the new table, one pass over the histories.
   const std::size_t nc = raw_.size();
   next_hist_.resize(nc);
+  hist_src_.resize(nc);
   ended_keys_.clear();
   ended_hist_.clear();
   {
@@ -250,9 +278,9 @@ void World::compute_forces() {
         ++j;
       }
       if (j < active_keys_.size() && active_keys_[j] == raw_[i].key) {
-        next_hist_[i] = active_hist_[j++];
+        hist_src_[i] = static_cast<std::uint32_t>(j++);
       } else {
-        next_hist_[i] = law::ContactHistory{};
+        hist_src_[i] = kNewContact;
       }
     }
     for (; j < active_keys_.size(); ++j) {
@@ -263,6 +291,7 @@ void World::compute_forces() {
 
   // 4. the laws, each contact on its own
   results_.resize(nc);
+  records_.resize(config_.record_contacts ? nc : 0);
   const std::ptrdiff_t ncs = static_cast<std::ptrdiff_t>(nc);
 #ifdef SEEDSIM_OPENMP
 #pragma omp parallel for schedule(static) num_threads(threads_) if (threads_ > 1 && nc > 256)
@@ -278,14 +307,12 @@ void World::compute_forces() {
     g.overlap = c.overlap;
     g.normal = c.normal;
     const Vec3 va = v_[a] + w_[a].cross(c.point - x_[a]);
-    g.velocity = va - point_velocity_b(c.key, c.point);
+    g.velocity =
+        va - (wall ? point_velocity_b(c.key, c.point) : Vec3(v_[b] + w_[b].cross(c.point - x_[b])));
     g.omega_i = w_[a];
     g.arm_i = (c.point - x_[a]).norm();
-    const bool b_infinite = wall || !is_free(b);
-    const double mass_b = b_infinite ? std::numeric_limits<double>::infinity() : mass_[b];
-    const double mass_a = is_free(a) ? mass_[a] : std::numeric_limits<double>::infinity();
-    g.mass_eff = law::effective_mass(mass_a, mass_b);
-    g.radius_eff = law::effective_radius(c.radius_a, c.radius_b);
+    g.mass_eff = c.mass_eff;
+    g.radius_eff = c.radius_eff;
     g.rolling_inertia_i = is_free(a) ? inertia_[a].mean() + mass_[a] * g.arm_i * g.arm_i : 0.0;
     if (!wall) {
       g.omega_j = w_[b];
@@ -294,26 +321,75 @@ void World::compute_forces() {
     }
     g.j_is_wall = wall;
     g.dt = config_.dt;
-    law::ContactHistory& h = next_hist_[static_cast<std::size_t>(i)];
-    results_[static_cast<std::size_t>(i)] = law::evaluate_contact(law, g, h);
+    const std::uint32_t src = hist_src_[static_cast<std::size_t>(i)];
+    law::ContactHistory h = src == kNewContact ? law::ContactHistory{} : active_hist_[src];
+    law::ContactResult& r = results_[static_cast<std::size_t>(i)];
+    r = law::evaluate_contact(law, g, h);
     h.last_point = c.point;
+    next_hist_[static_cast<std::size_t>(i)] = h;
+    if (config_.record_contacts) {
+      ContactRecord& rec = records_[static_cast<std::size_t>(i)];
+      rec.key = c.key;
+      rec.point = c.point;
+      rec.normal = c.normal;
+      rec.overlap = c.overlap;
+      rec.force = r.force;
+      rec.normal_force = r.normal_force;
+      rec.branch = r.branch;
+      rec.sliding = r.sliding;
+    }
   }
 
-  // 5. accumulation in key order
-  records_.clear();
+  // 5. accumulation in key order. A body's contributions arrive in the order of the sorted
+  // contacts that involve it: first those where it is body b (their body a is lower, so they
+  // sort first), then those where it is body a (one contiguous run). Each body sums its own
+  // contributions in exactly that order, so the bodies can be summed in parallel and the sums
+  // are bit for bit those of one pass over the contacts on one thread.
+  const std::size_t nbody = x_.size();
+  as_a_begin_.assign(nbody + 1, 0);
+  as_b_begin_.assign(nbody + 1, 0);
+  for (std::size_t i = 0; i < nc; ++i) {
+    const ContactKey& k = raw_[i].key;
+    ++as_a_begin_[k.body_a + 1];
+    if (!k.is_wall()) ++as_b_begin_[k.body_b + 1];
+  }
+  for (std::size_t b = 0; b < nbody; ++b) {
+    as_a_begin_[b + 1] += as_a_begin_[b];
+    as_b_begin_[b + 1] += as_b_begin_[b];
+  }
+  as_b_list_.resize(as_b_begin_[nbody]);
+  as_b_fill_.assign(as_b_begin_.begin(), as_b_begin_.end() - 1);
+  for (std::size_t i = 0; i < nc; ++i) {
+    const ContactKey& k = raw_[i].key;
+    if (!k.is_wall()) as_b_list_[as_b_fill_[k.body_b]++] = static_cast<std::uint32_t>(i);
+  }
+  const std::ptrdiff_t nbs = static_cast<std::ptrdiff_t>(nbody);
+#ifdef SEEDSIM_OPENMP
+#pragma omp parallel for schedule(static) num_threads(threads_) if (threads_ > 1 && nbody > 2048)
+#endif
+  for (std::ptrdiff_t bi = 0; bi < nbs; ++bi) {
+    const std::size_t b = static_cast<std::size_t>(bi);
+    Vec3 f = f_[b], t = t_[b];
+    for (std::uint32_t k = as_b_begin_[b]; k < as_b_begin_[b + 1]; ++k) {
+      const std::size_t i = as_b_list_[k];
+      const law::ContactResult& r = results_[i];
+      f -= r.force;
+      t += (raw_[i].point - x_[b]).cross(-r.force) + r.torque_j;
+    }
+    for (std::uint32_t i = as_a_begin_[b]; i < as_a_begin_[b + 1]; ++i) {
+      const law::ContactResult& r = results_[i];
+      f += r.force;
+      t += (raw_[i].point - x_[b]).cross(r.force) + r.torque_i;
+    }
+    f_[b] = f;
+    t_[b] = t;
+  }
   double stored_n = 0.0, stored_t = 0.0, stored_r = 0.0;
   for (std::size_t i = 0; i < nc; ++i) {
     const RawContact& c = raw_[i];
     const law::ContactResult& r = results_[i];
     const std::size_t a = c.key.body_a;
     const bool wall = c.key.is_wall();
-    f_[a] += r.force;
-    t_[a] += (c.point - x_[a]).cross(r.force) + r.torque_i;
-    if (!wall) {
-      const std::size_t b = c.key.body_b;
-      f_[b] -= r.force;
-      t_[b] += (c.point - x_[b]).cross(-r.force) + r.torque_j;
-    }
     tally_.normal_damping += r.energy.normal_damping;
     tally_.tangential_damping += r.energy.tangential_damping;
     tally_.sliding += r.energy.sliding;
@@ -332,18 +408,6 @@ void World::compute_forces() {
     if (!is_free(a)) {
       const Vec3 va = v_[a] + w_[a].cross(c.point - x_[a]);
       tally_.boundary_work -= r.force.dot(va) * config_.dt;
-    }
-    if (config_.record_contacts) {
-      ContactRecord rec;
-      rec.key = c.key;
-      rec.point = c.point;
-      rec.normal = c.normal;
-      rec.overlap = c.overlap;
-      rec.force = r.force;
-      rec.normal_force = r.normal_force;
-      rec.branch = r.branch;
-      rec.sliding = r.sliding;
-      records_.push_back(rec);
     }
   }
   contact_count_ = nc;

@@ -25,7 +25,7 @@ void build_settle_case(World& w, const SettleCase& c) {
   p.normal = c.normal;
   p.restitution = 0.5;
   p.static_friction = 0.5;
-  p.rolling_friction = 0.05;
+  p.rolling_friction = c.rolling_friction;
   p.rolling = law::RollingModel::constant_torque;
   if (c.normal == law::NormalModel::eepa) {
     p.plasticity_ratio = 0.5;

@@ -12,6 +12,7 @@ struct SettleCase {
   std::uint64_t seed = 20261212;  ///< random offsets of the lattice (stated in the output)
   double dt = 1.0e-5;             ///< (unit: s)
   law::NormalModel normal = law::NormalModel::hertz_mindlin;
+  double rolling_friction = 0.05;  ///< mu_r, constant torque (benchmark.md: 0.05)
 };
 
 /// Adds the box (floor and four side walls), the spheres and their parameters to `world`.

@@ -279,6 +279,25 @@ Quat rotate_by(const Quat& q, const Vec3& w, double t) {
   if (angle == 0.0) return q;
   return (Quat(Eigen::AngleAxisd(angle, w / w.norm())) * q).normalized();
 }
+
+/// rotate_by for the small turns of one DEM step, without sin, cos, sqrt or division: the
+/// turn quaternion (cos(a/2), sin(a/2) w/|w|) with a = |w| t from the Taylor series in
+/// (a/2)^2, which for a/2 < 1e-3 are exact to round-off (the first term left out is below
+/// 1e-22 relative), and the product renormalised by the first-order step 1.5 - 0.5 |q|^2
+/// (|q|^2 differs from 1 by round-off only). It differs from rotate_by in the last bits, so it
+/// is used for single spheres at their centre of mass only, whose orientation feeds back into
+/// nothing (their sphere sits at the centre, their inertia is isotropic); larger turns and
+/// every other body take rotate_by. In a settling packing this was 15 % of a step.
+Quat rotate_small(const Quat& q, const Vec3& w, double t) {
+  const double h2 = 0.25 * t * t * w.squaredNorm();  // (a/2)^2
+  if (!(h2 < 1e-6)) return rotate_by(q, w, t);
+  const double c = 1.0 - 0.5 * h2 * (1.0 - h2 / 12.0 * (1.0 - h2 / 30.0));
+  const double s = 0.5 * t * (1.0 - h2 / 6.0 * (1.0 - h2 / 20.0 * (1.0 - h2 / 42.0)));
+  const Quat turn(c, s * w.x(), s * w.y(), s * w.z());
+  Quat r = turn * q;
+  r.coeffs() *= 1.5 - 0.5 * r.coeffs().squaredNorm();
+  return r;
+}
 }  // namespace
 
 void World::step() {
@@ -305,7 +324,7 @@ void World::step() {
     if (isotropic_[b]) {
       // omega = L / I does not depend on the orientation: one exact turn.
       w_[b] = L_[b] / inertia_[b].x();
-      q_[b] = rotate_by(q_[b], w_[b], h);
+      q_[b] = point_body_[b] ? rotate_small(q_[b], w_[b], h) : rotate_by(q_[b], w_[b], h);
       continue;
     }
     // Midpoint rotation: omega at the half-turned orientation, then the full turn.

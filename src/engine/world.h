@@ -125,6 +125,8 @@ struct RawContact {
   double overlap = 0.0;   ///< (unit: m)
   double radius_a = 0.0;  ///< child sphere radii (b: 0 for a wall) (unit: m)
   double radius_b = 0.0;
+  double radius_eff = 0.0;  ///< R* of the pair (unit: m)
+  double mass_eff = 0.0;    ///< m* of the pair (unit: kg)
 };
 
 /// A contact of the last step, for output and tests.
@@ -278,6 +280,7 @@ class World {
     std::uint32_t sphere_a = 0;
     std::uint32_t other = 0;                    ///< sphere b, or the wall index
     std::int32_t tri_begin = 0, tri_count = 0;  ///< mesh triangles in candidate_tris_
+    double radius_eff = 0.0, mass_eff = 0.0;    ///< R*, m* of the pair (unit: m, kg)
   };
   struct CandidateReport {
     ContactKey key;
@@ -313,6 +316,9 @@ class World {
   std::vector<ContactKey> active_keys_;
   std::vector<law::ContactHistory> active_hist_;
   std::vector<law::ContactHistory> next_hist_;
+  std::vector<std::uint32_t> hist_src_;  ///< per contact: its index in active_hist_, or new
+  // Per body, this step: its run of contacts as body a, and its contacts as body b (CSR).
+  std::vector<std::uint32_t> as_a_begin_, as_b_begin_, as_b_list_, as_b_fill_;
   std::vector<ContactKey> ended_keys_;
   std::vector<law::ContactHistory> ended_hist_;
   std::vector<RawContact> raw_;
