@@ -41,6 +41,9 @@ struct Figures {
   std::size_t spheres = 0;
   long steps = 0;
   double seconds = 0.0;
+  /// CPU time of the stepping loop (user + system, all threads of the case's process): less
+  /// sensitive than `seconds` to other processes on a shared machine (unit: s).
+  double cpu_seconds = 0.0;
   /// Mean contacts a sphere has (pair contacts count for both spheres, wall contacts for one),
   /// over the last 1000 steps.
   double contacts_per_sphere = 0.0;
@@ -63,6 +66,7 @@ nlohmann::json to_json(const Figures& f) {
           {"spheres", f.spheres},
           {"steps", f.steps},
           {"seconds", f.seconds},
+          {"cpu_seconds", f.cpu_seconds},
           {"contacts_per_sphere", f.contacts_per_sphere},
           {"coordination", f.coordination},
           {"kinetic_energy_J", f.kinetic_energy},
@@ -81,6 +85,7 @@ Figures from_json(const nlohmann::json& j) {
   f.spheres = j.at("spheres");
   f.steps = j.at("steps");
   f.seconds = j.at("seconds");
+  f.cpu_seconds = j.at("cpu_seconds");
   f.contacts_per_sphere = j.at("contacts_per_sphere");
   f.coordination = j.at("coordination");
   f.kinetic_energy = j.at("kinetic_energy_J");
@@ -95,6 +100,13 @@ Figures from_json(const nlohmann::json& j) {
 }
 
 /// A field of /proc/self/status in MB (VmRSS, VmHWM), 0 if unavailable.
+double cpu_seconds_now() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return static_cast<double>(u.ru_utime.tv_sec + u.ru_stime.tv_sec) +
+         1e-6 * static_cast<double>(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
+}
+
 double proc_status_mb(const std::string& field) {
   std::ifstream in("/proc/self/status");
   std::string line;
@@ -121,6 +133,7 @@ Figures run_case(const SettleCase& c, ContactMode mode, long steps, const std::s
   long counted = 0;
   const long report = std::max(1L, steps / 10);
   const auto t0 = std::chrono::steady_clock::now();
+  const double cpu0 = cpu_seconds_now();
   for (long k = 0; k < steps; ++k) {
     w.step();
     f.contact_evaluations += static_cast<double>(w.contact_count());
@@ -136,6 +149,7 @@ Figures run_case(const SettleCase& c, ContactMode mode, long steps, const std::s
     }
   }
   f.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  f.cpu_seconds = cpu_seconds_now() - cpu0;
   std::fprintf(stderr, "\n");
   const double n = static_cast<double>(f.spheres), m = static_cast<double>(std::max(1L, counted));
   f.contacts_per_sphere = (contacts + pairs) / m / n;  // a pair counts for both of its spheres
@@ -242,7 +256,8 @@ Figures run_liggghts(const std::filesystem::path& exe, const std::filesystem::pa
   f.steps = steps;
   f.spheres = static_cast<std::size_t>(484 * c.layers);
   std::filesystem::create_directories(dir);
-  const std::string tag = std::to_string(c.layers) + "_" + std::to_string(c.seed);
+  const std::string tag = std::to_string(c.layers) + "_" + std::to_string(c.seed) + "_mur" +
+                          std::to_string(c.rolling_friction);
   const std::filesystem::path data = dir / ("settle_" + tag + ".data");
   const std::filesystem::path log = dir / ("settle_" + tag + ".log");
   const double z_top = write_liggghts_data(c, data);
@@ -253,6 +268,7 @@ Figures run_liggghts(const std::filesystem::path& exe, const std::filesystem::pa
   std::vector<std::string> args{
       exe.string(), "-in",  script.string(), "-var", "data", data.string(), "-var",    "steps",
       steps_s,      "-var", "zhi",           zhi,    "-log", log.string(),  "-screen", "none"};
+  args.insert(args.end() - 4, {"-var", "rolling", std::to_string(c.rolling_friction)});
   std::fflush(stdout);
   std::fflush(stderr);
   std::fprintf(stderr, "  %-30s running\n", f.name.c_str());
@@ -270,6 +286,9 @@ Figures run_liggghts(const std::filesystem::path& exe, const std::filesystem::pa
   rusage u{};
   wait4(pid, &status, 0, &u);
   f.peak_rss_mb = static_cast<double>(u.ru_maxrss) / 1024.0;
+  // Its whole process, set-up included (LIGGGHTS' own loop time excludes it).
+  f.cpu_seconds = static_cast<double>(u.ru_utime.tv_sec + u.ru_stime.tv_sec) +
+                  1e-6 * static_cast<double>(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
   std::ifstream in(log);
   std::string line, last_thermo;
   bool in_thermo = false, timed = false;
@@ -312,6 +331,17 @@ Figures run_liggghts(const std::filesystem::path& exe, const std::filesystem::pa
 }  // namespace
 
 int main(int argc, char** argv) {
+#ifdef _OPENMP
+  // GNU OpenMP's threads spin at every barrier before they sleep. On a machine shared with other
+  // processes a spinning thread holds the core its partner needs, and the 2-thread case ran 20
+  // to 40 times slower than one thread (measured on settle-1k with the load average at 5; with
+  // passive waiting it ran at 0.8 to 1.2 times). The policy is read when libgomp loads, so
+  // bench sets it and runs itself again, unless the caller chose one.
+  if (!std::getenv("OMP_WAIT_POLICY")) {
+    setenv("OMP_WAIT_POLICY", "passive", 1);
+    execv("/proc/self/exe", argv);
+  }
+#endif
   CLI::App app{
       "bench: the settle-N case of benchmark.md, in one run: (a) the per-step Bullet path, "
       "(b) the neighbour-list (skin) path on one thread, (c) the skin path on all cores, "
@@ -327,6 +357,7 @@ int main(int argc, char** argv) {
   bool skip_bullet = false, skip_per_step = false, skip_liggghts = false, skip_threads = false;
   bool eepa = true;
   double skin = 0.4;
+  double rolling_friction = SettleCase{}.rolling_friction;
   std::vector<std::uint64_t> seeds{SettleCase{}.seed};
   app.add_option("--layers", layer_list,
                  "lattice layers, one or more: 2 = settle-1k, 22 = settle-10k, 103 = settle-50k")
@@ -343,6 +374,9 @@ int main(int argc, char** argv) {
       ->check(CLI::PositiveNumber);
   app.add_option("--seeds", seeds, "lattice jitter seeds, one or more (cross-check scatter)")
       ->delimiter(',');
+  app.add_option("--rolling-friction", rolling_friction,
+                 "rolling friction coefficient of every contact (benchmark.md: 0.05)")
+      ->check(CLI::NonNegativeNumber);
   app.add_option("--json", json_path, "also write the figures to this JSON file");
   app.add_option("--liggghts", liggghts_exe, "LIGGGHTS executable (name in PATH or a path)");
   app.add_option("--liggghts-script", liggghts_script, "LIGGGHTS input script of the case");
@@ -368,7 +402,10 @@ int main(int argc, char** argv) {
     std::printf("(e) LIGGGHTS: '%s' not found, case skipped (apt-get install liggghts)\n",
                 liggghts_exe.c_str());
   }
+  const char* wait_policy = std::getenv("OMP_WAIT_POLICY");
+  std::printf("cores %d, OMP_WAIT_POLICY=%s\n", cores, wait_policy ? wait_policy : "(unset)");
   nlohmann::json j;
+  j["omp_wait_policy"] = wait_policy ? wait_policy : "";
   j["lattice_seeds"] = seeds;
   j["cores"] = cores;
   for (int layers : layer_list) {
@@ -376,8 +413,12 @@ int main(int argc, char** argv) {
       SettleCase c;
       c.layers = layers;
       c.seed = seed;
-      std::printf("\nsettle-N: %d layers (%d spheres), %ld steps of %.1e s, lattice seed %llu\n",
-                  layers, 484 * layers, steps, c.dt, static_cast<unsigned long long>(c.seed));
+      c.rolling_friction = rolling_friction;
+      std::printf(
+          "\nsettle-N: %d layers (%d spheres), %ld steps of %.1e s, lattice seed %llu, rolling "
+          "friction %g\n",
+          layers, 484 * layers, steps, c.dt, static_cast<unsigned long long>(c.seed),
+          c.rolling_friction);
       std::vector<Figures> all;
       auto dem = [&](ContactMode mode, long n, const std::string& name, double sk, int threads,
                      const SettleCase& sc) {
@@ -400,9 +441,9 @@ int main(int argc, char** argv) {
       }
       if (liggghts) all.push_back(run_liggghts(*liggghts, liggghts_script, c, steps, work_dir));
 
-      std::printf("%-30s %8s %8s %10s %6s %7s %6s %8s %9s %9s %10s %8s %7s %6s\n", "case", "steps",
-                  "seconds", "sph-step/s", "ratio", "cont/sph", "coord", "queries", "ns/sph-st",
-                  "ns/contact", "KE (J)", "z (mm)", "MB", "B/sph");
+      std::printf("%-30s %8s %8s %8s %10s %6s %7s %6s %8s %9s %9s %10s %8s %7s %6s\n", "case",
+                  "steps", "seconds", "cpu s", "sph-step/s", "ratio", "cont/sph", "coord",
+                  "queries", "ns/sph-st", "ns/contact", "KE (J)", "z (mm)", "MB", "B/sph");
       const double base = all.empty() ? 1.0 : all[0].sphere_steps_per_second();
       for (const Figures& f : all) {
         if (!f.ok) {
@@ -415,16 +456,21 @@ int main(int argc, char** argv) {
             f.contact_evaluations > 0 ? 1e9 * f.seconds / f.contact_evaluations : 0.0;
         const double bytes_per_sphere = f.growth_mb * 1048576.0 / static_cast<double>(f.spheres);
         std::printf(
-            "%-30s %8ld %8.2f %10.4g %6.2f %7.3f %6.3f %8lld %9.1f %9.1f %10.3e %8.4f %7.1f "
-            "%6.0f\n",
-            f.name.c_str(), f.steps, f.seconds, sps, sps / base, f.contacts_per_sphere,
-            f.coordination, f.bullet_queries, 1e9 / sps, ns_contact, f.kinetic_energy,
-            f.mean_height * 1e3, f.peak_rss_mb, bytes_per_sphere);
+            "%-30s %8ld %8.2f %8.2f %10.4g %6.2f %7.3f %6.3f %8lld %9.1f %9.1f %10.3e %8.4f "
+            "%7.1f %6.0f\n",
+            f.name.c_str(), f.steps, f.seconds, f.cpu_seconds, sps, sps / base,
+            f.contacts_per_sphere, f.coordination, f.bullet_queries, 1e9 / sps, ns_contact,
+            f.kinetic_energy, f.mean_height * 1e3, f.peak_rss_mb, bytes_per_sphere);
         if (!f.error.empty()) std::printf("%-30s note: %s\n", "", f.error.c_str());
         nlohmann::json jc = to_json(f);
         jc["layers"] = layers;
         jc["seed"] = seed;
+        jc["rolling_friction"] = c.rolling_friction;
         jc["sphere_steps_per_second"] = sps;
+        jc["sphere_steps_per_cpu_second"] =
+            f.cpu_seconds > 0
+                ? static_cast<double>(f.spheres) * static_cast<double>(f.steps) / f.cpu_seconds
+                : 0.0;
         jc["ratio_to_first"] = sps / base;
         jc["ns_per_sphere_step"] = 1e9 / sps;
         jc["ns_per_contact_evaluation"] = ns_contact;
