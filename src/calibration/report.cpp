@@ -130,16 +130,18 @@ std::string family_text(const LinearModelFit& fit, const TargetFamily& family,
   o << "  " << family.points.size() << " sampled members, solved for "
     << fit.factors()[family.solved_factor].name << " on a grid of the others; spans:\n";
   const auto span = family.actual_span();
+  std::size_t w = 22;  // names as long as config keys (seed_soil.surface_energy) still line up
+  for (std::size_t f : family.factors) w = std::max(w, fit.factors()[f].name.size() + 2);
   for (std::size_t i = 0; i < family.factors.size(); ++i) {
     const Factor& f = fit.factors()[family.factors[i]];
-    o << "    " << pad(f.name, 22, false) << num(span[i].first, "%.5g") << " .. "
+    o << "    " << pad(f.name, w, false) << num(span[i].first, "%.5g") << " .. "
       << num(span[i].second, "%.5g") << " " << f.unit << "\n";
   }
   if (selection) {
     o << "  chosen by " << criterion << (selection->polished ? " (polished by COBYLA)" : "")
       << ":\n";
     for (std::size_t f : family.factors) {
-      o << "    " << pad(fit.factors()[f].name, 22, false)
+      o << "    " << pad(fit.factors()[f].name, w, false)
         << num(selection->point.actual(static_cast<Eigen::Index>(f)), "%.5g") << " "
         << fit.factors()[f].unit << "   (coded "
         << num(selection->point.coded(static_cast<Eigen::Index>(f)), "%.4f") << ")\n";

@@ -248,7 +248,8 @@ int Workflow::go() {
   for (const Factor& f : o_.factors) {
     const bool k =
         std::any_of(kept.begin(), kept.end(), [&](const Factor& x) { return x.name == f.name; });
-    if (!k) held.push_back(f.name + "=" + format_value(0.5 * (f.low + f.high)));
+    // The midpoint to 12 digits: 0.45, not 0.44999999999999996 (the same value to a user).
+    if (!k) held.push_back(f.name + "=" + format_value(std::stod(fmt(0.5 * (f.low + f.high), 12))));
   }
   fixed.insert(fixed.end(), held.begin(), held.end());
   Design ccd = calibration::central_composite(kept, o_.ccd_type, o_.ccd_centre);

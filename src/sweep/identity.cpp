@@ -9,7 +9,7 @@ double repose_deg(const Inputs& x) {
   const double u = (x.static_friction - 0.125) / 0.075;
   const double v = (x.surface_energy - 3.0) / 2.0;
   const double w = (x.plasticity_ratio - 0.55) / 0.15;
-  return 36.0 + 2.5 * u + 3.0 * v + 0.6 * w - 1.2 * u * u - 0.8 * v * v - 0.3 * w * w + 0.4 * u * v;
+  return 36.0 + 2.5 * u + 3.0 * v + 1.5 * w - 1.2 * u * u - 0.8 * v * v - 0.3 * w * w + 0.4 * u * v;
 }
 
 double slip_deg(const Inputs& x) {

@@ -9,7 +9,7 @@
 // plasticity ratio over the paper's ranges (u = (mu_s - 0.125) / 0.075, v = (gamma - 3) / 2,
 // w = (lambda_p - 0.55) / 0.15):
 //
-//   repose_angle_deg = 36 + 2.5 u + 3 v + 0.6 w - 1.2 u^2 - 0.8 v^2 - 0.3 w^2 + 0.4 u v
+//   repose_angle_deg = 36 + 2.5 u + 3 v + 1.5 w - 1.2 u^2 - 0.8 v^2 - 0.3 w^2 + 0.4 u v
 //   slip_angle_deg   = atan(mu_s + 0.05 gamma)  in degrees
 //
 // plus, on each, noise_deg times a standard normal drawn from identity.seed (the replicate

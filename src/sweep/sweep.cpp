@@ -2,6 +2,7 @@
 
 #include <charconv>
 #include <cmath>
+#include <filesystem>
 #include <limits>
 #include <nlohmann/json.hpp>
 #include <stdexcept>
@@ -69,8 +70,10 @@ void SweepSpec::validate() const {
 }
 
 std::string default_seed_key(const std::string& scenario) {
-  if (scenario == "repose") return "repose.fill_seed";
-  if (scenario == "identity") return "identity.seed";
+  // A path to an executable counts by its file name (build/scenarios/repose/repose -> repose).
+  const std::string name = std::filesystem::path(scenario).filename().string();
+  if (name == "repose") return "repose.fill_seed";
+  if (name == "identity" || name == "identity_model") return "identity.seed";
   return {};
 }
 

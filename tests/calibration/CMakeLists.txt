@@ -18,3 +18,38 @@ if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_L
     target_compile_options(${_t} PRIVATE -Wno-restrict)
   endforeach()
 endif()
+
+# Sweeps and calibrate (src/sweep). They start executables (identity_model, the scenarios),
+# so they are built first; label scenario: seconds, not milliseconds, and not the unit tier
+# the sanitizer job rebuilds.
+if(TARGET seedsim_sweep)
+  set(_sweep_defs
+    SEEDSIM_SWEEP_EXE="$<TARGET_FILE:sweep>"
+    SEEDSIM_CALIBRATE_EXE="$<TARGET_FILE:calibrate>"
+    SEEDSIM_IDENTITY_EXE="$<TARGET_FILE:identity_model>"
+    SEEDSIM_TEST_SCRATCH="${CMAKE_CURRENT_BINARY_DIR}/scratch")
+  seedsim_add_test(calibration_sweep LABEL scenario
+    SOURCES test_sweep.cpp LIBS seedsim_sweep)
+  seedsim_add_test(calibration_calibrate LABEL scenario
+    SOURCES test_calibrate.cpp LIBS seedsim_sweep nlohmann_json::nlohmann_json)
+  target_compile_definitions(calibration_sweep PRIVATE ${_sweep_defs})
+  target_compile_definitions(calibration_calibrate PRIVATE ${_sweep_defs})
+  add_dependencies(calibration_sweep sweep identity_model)
+  add_dependencies(calibration_calibrate calibrate identity_model)
+  set(_sweep_tests calibration_sweep calibration_calibrate)
+  # mpirun -np 2 against a local run: only where MPI was found (CI installs it and checks that
+  # this test exists, .ci/run).
+  if(SEEDSIM_MPIEXEC)
+    seedsim_add_test(calibration_sweep_mpi LABEL scenario
+      SOURCES test_sweep_mpi.cpp LIBS seedsim_sweep)
+    target_compile_definitions(calibration_sweep_mpi PRIVATE ${_sweep_defs}
+      SEEDSIM_MPIEXEC="${SEEDSIM_MPIEXEC}")
+    add_dependencies(calibration_sweep_mpi sweep identity_model)
+    list(APPEND _sweep_tests calibration_sweep_mpi)
+  endif()
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
+    foreach(_t IN ITEMS ${_sweep_tests})
+      target_compile_options(${_t} PRIVATE -Wno-restrict)
+    endforeach()
+  endif()
+endif()

@@ -1,0 +1,126 @@
+// calibrate end to end. First on the identity model (src/sweep/identity.h), whose answer is
+// known: the screening must keep exactly static friction, surface energy and plasticity ratio;
+// the chosen set must give the target on the *true* function; the validation runs and the
+// slide's relative error must be what the closed form says; the report and its figures must
+// exist; a second invocation must recompute nothing. Then on the repose scenario's ci preset.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <nlohmann/json.hpp>
+#include <set>
+
+#include "sweep/identity.h"
+#include "sweep/sweep_file.h"
+#include "sweep_test_util.h"
+
+using namespace seedsim::sweep;
+
+namespace {
+
+nlohmann::json read_json(const std::filesystem::path& p) {
+  return nlohmann::json::parse(sweep_test::read(p));
+}
+
+bool is_png(const std::filesystem::path& p) {
+  const std::string s = sweep_test::read(p);
+  return s.size() > 1000 && s.substr(1, 3) == "PNG";
+}
+
+}  // namespace
+
+TEST(CalibrateIdentity, KnownFactorsKnownOptimumReportAndResume) {
+  const auto dir = sweep_test::scratch();
+  const std::vector<std::string> cmd{SEEDSIM_CALIBRATE_EXE,
+                                     "--scenario",
+                                     "identity",
+                                     "--slide-scenario",
+                                     "identity",
+                                     "--moisture",
+                                     "20",
+                                     "--slide-measured",
+                                     "16.0",
+                                     "-o",
+                                     (dir / "cal").string(),
+                                     "-j",
+                                     "2"};
+  ASSERT_EQ(sweep_test::run(cmd, dir / "run1.log"), 0) << sweep_test::read(dir / "run1.log");
+  const auto j = read_json(dir / "cal" / "calibration.json");
+
+  // Screening: exactly the three factors the identity model depends on.
+  std::set<std::string> kept;
+  for (const auto& k : j["composite_factors"]) kept.insert(k.get<std::string>());
+  EXPECT_EQ(kept, (std::set<std::string>{"seed_soil.static_friction", "seed_soil.surface_energy",
+                                         "seed_soil.plasticity_ratio"}));
+  EXPECT_EQ(j["screening"]["runs"], 13);  // PB12 + 1 centre
+  EXPECT_EQ(j["composite"]["runs"], 20);  // CCD k = 3: 8 + 6 + 6 centre
+
+  // The chosen set, evaluated on the noise-free function: the target within 0.3 deg (the noise
+  // is 0.3 deg per run; the fit averages 20 runs, its prediction error near the centre is
+  // about 0.1 deg, so 0.3 is three of those).
+  identity::Inputs x;  // held factors at the centres of their ranges, as calibrate holds them
+  x.restitution = 0.45;
+  x.rolling_friction = 0.055;
+  x.tensile_exponent = 2.5;
+  x.tangential_multiplier = 0.7;
+  x.static_friction = j["chosen"]["seed_soil.static_friction"];
+  x.surface_energy = j["chosen"]["seed_soil.surface_energy"];
+  x.plasticity_ratio = j["chosen"]["seed_soil.plasticity_ratio"];
+  EXPECT_NEAR(j["chosen_predicted"].get<double>(), 36.05, 1e-6);
+  EXPECT_NEAR(identity::repose_deg(x), 36.05, 0.3);
+  EXPECT_GT(j["family_size"].get<int>(), 10);  // a surface of solutions, not one point
+
+  // Validation: 3 runs at the chosen set (seeds base + 100000 + i); their mean is reported.
+  EXPECT_EQ(j["validation"]["runs"], 3);
+  const SweepFile v = SweepFile::read(dir / "cal" / "validation.h5");
+  double mean = 0;
+  for (std::size_t i = 0; i < 3; ++i) {
+    const auto seed = static_cast<std::uint64_t>(v.spec().seed_of(i));
+    mean += (identity::repose_deg(x) + 0.3 * identity::normal(seed, 0)) / 3.0;
+  }
+  EXPECT_NEAR(j["validation"]["mean"].get<double>(), mean, 1e-9);
+  // Slide: the relative error against the measured 16 deg, from the closed form.
+  const SweepFile s = SweepFile::read(dir / "cal" / "slide.h5");
+  const double slip = identity::slip_deg(x) +
+                      0.3 * identity::normal(static_cast<std::uint64_t>(s.spec().seed_of(0)), 1);
+  EXPECT_NEAR(j["slide"]["simulated"].get<double>(), slip, 1e-9);
+  EXPECT_NEAR(j["slide"]["relative_error_percent"].get<double>(),
+              100.0 * std::abs(slip - 16.0) / 16.0, 1e-9);
+
+  // The report and its figures.
+  const std::string md = sweep_test::read(dir / "cal" / "report.md");
+  for (const char* png : {"screening_pareto.png", "ccd_pareto.png", "contour_0_1.png",
+                          "contour_0_2.png", "contour_1_2.png"}) {
+    EXPECT_NE(md.find(std::string("](") + png + ")"), std::string::npos) << png;
+    EXPECT_TRUE(is_png(dir / "cal" / png)) << png;
+  }
+  EXPECT_NE(md.find("## 5. Validation"), std::string::npos);
+
+  // Again: every stage is on record, nothing runs, the files are unchanged.
+  const SweepFile ccd1 = SweepFile::read(dir / "cal" / "ccd.h5");
+  ASSERT_EQ(sweep_test::run(cmd, dir / "run2.log"), 0) << sweep_test::read(dir / "run2.log");
+  const std::string log2 = sweep_test::read(dir / "run2.log");
+  for (const char* stage : {"screening: 13 runs, 13 already recorded (0 failed), 0 to run",
+                            "ccd: 20 runs, 20 already recorded (0 failed), 0 to run",
+                            "validation: 3 runs, 3 already recorded (0 failed), 0 to run",
+                            "slide: 1 runs, 1 already recorded (0 failed), 0 to run"})
+    EXPECT_NE(log2.find(stage), std::string::npos) << stage << "\n" << log2;
+  const SweepFile ccd2 = SweepFile::read(dir / "cal" / "ccd.h5");
+  for (std::size_t i = 0; i < ccd1.results().size(); ++i)
+    EXPECT_EQ(ccd1.results()[i].finished, ccd2.results()[i].finished);
+  EXPECT_EQ(read_json(dir / "cal" / "calibration.json"), j);
+}
+
+TEST(CalibrateIdentity, ClearErrors) {
+  const auto dir = sweep_test::scratch();
+  EXPECT_EQ(sweep_test::run({SEEDSIM_CALIBRATE_EXE, "--scenario", "identity"}, dir / "a.log"), 1);
+  EXPECT_NE(sweep_test::read(dir / "a.log").find("--target"), std::string::npos);
+  EXPECT_EQ(sweep_test::run({SEEDSIM_CALIBRATE_EXE, "--moisture", "30"}, dir / "b.log"), 1);
+  EXPECT_NE(sweep_test::read(dir / "b.log").find("15, 20 and 25"), std::string::npos);
+  EXPECT_EQ(sweep_test::run({SEEDSIM_CALIBRATE_EXE, "--scenario", "nosuch", "--target", "30", "-o",
+                             (dir / "c").string()},
+                            dir / "c.log"),
+            1);
+  EXPECT_NE(sweep_test::read(dir / "c.log").find("unknown scenario 'nosuch'"), std::string::npos);
+  EXPECT_EQ(sweep_test::run({SEEDSIM_CALIBRATE_EXE, "--help"}, dir / "h.log"), 0);
+  EXPECT_NE(sweep_test::read(dir / "h.log").find("--slide-measured"), std::string::npos);
+}
