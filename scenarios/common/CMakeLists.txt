@@ -8,6 +8,7 @@ add_library(seedsim_scenario STATIC
   config.cpp
   params.cpp
   recording.cpp
+  resources.cpp
   run.cpp)
 target_include_directories(seedsim_scenario PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(seedsim_scenario

@@ -1,6 +1,7 @@
 #include "cli.h"
 
 #include "clump_body.h"
+#include "resources.h"
 
 namespace seedsim::scenario {
 
@@ -45,6 +46,8 @@ std::filesystem::path CommonOptions::cache() const {
 }
 
 Setup Setup::load(const CommonOptions& o) {
+  // An unwritable --out is reported now, not after the soil bed has been prepared.
+  check_output_dir(o.out_dir());
   Setup s;
   s.config = o.load_config();
   s.contacts = o.contacts_choice();

@@ -8,6 +8,7 @@
 #include <fstream>
 
 #include "common/error.h"
+#include "resources.h"
 
 namespace seedsim::scenario {
 
@@ -130,6 +131,12 @@ void Loop::maybe_checkpoint() {
 }
 
 void Loop::run_until(double t_end, const std::function<bool(const World&)>& after_step) {
+  // Refuse a run that cannot fit in memory or on disk before it starts (resources.h).
+  const ResourceEstimate estimate =
+      estimate_run(w_, t_end, writer_ ? o_.frame_interval : 0.0, o_.write_contacts);
+  check_memory(estimate, available_memory_bytes(), false);
+  if (writer_)
+    check_output_dir(std::filesystem::absolute(o_.h5).parent_path(), estimate.output_bytes);
   Progress progress(o_.label, t_end, o_.progress);
   while (w_.time() + 0.5 * w_.dt() < t_end) {
     w_.step();

@@ -7,6 +7,7 @@ add_library(seedsim_engine STATIC
   checkpoint.cpp
   contacts.cpp
   settle_case.cpp
+  stability.cpp
   ${PROJECT_SOURCE_DIR}/callbacks/bullet_glue.cpp)
 target_include_directories(seedsim_engine PUBLIC ${PROJECT_SOURCE_DIR}/src ${PROJECT_SOURCE_DIR}/callbacks)
 target_link_libraries(seedsim_engine PUBLIC seedsim_laws seedsim_common Eigen3::Eigen

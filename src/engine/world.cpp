@@ -193,6 +193,8 @@ void World::initialize() {
   bullet_ = std::make_unique<BulletBackend>(*this);
   initialized_ = true;
   if (config_.mode == ContactMode::dem) compute_forces();
+  stability_ = std::make_unique<StabilityMonitor>(config_.stability);
+  stability_->check(*this);  // takes the references; warns of bodies placed overlapping
 }
 
 void World::choose_time_step() {
@@ -309,6 +311,7 @@ void World::step() {
     ++step_;
     update_spheres();
     contact_count_ = records_.size();
+    stability_->after_step(*this);
     return;
   }
   const std::ptrdiff_t n = static_cast<std::ptrdiff_t>(x_.size());
@@ -349,6 +352,7 @@ void World::step() {
     L_[b] += 0.5 * h * t_[b];
     w_[b] = isotropic_[b] ? Vec3(L_[b] / inertia_[b].x()) : omega_from_momentum(b, q_[b], L_[b]);
   }
+  stability_->after_step(*this);
 }
 
 void World::run(std::int64_t steps) {

@@ -22,6 +22,7 @@
 
 #include "bullet_glue.h"
 #include "engine/motion.h"
+#include "engine/stability.h"
 #include "engine/walls.h"
 #include "laws/contact_law.h"
 
@@ -77,6 +78,8 @@ struct WorldConfig {
   /// Threads for the force loop (OpenMP); 0 = all cores. Results do not depend on it:
   /// contacts are evaluated independently and summed in key order on one thread.
   int threads = 1;
+  /// Instability detection after every step (engine/stability.h): NaN, overlaps, energy.
+  StabilityConfig stability;
 };
 
 /// Energy bookkeeping of the whole world (unit: J). Everything but `kinetic`, `potential` and
@@ -180,6 +183,7 @@ class World {
   double mass(int b) const { return mass_[b]; }
   const Vec3& principal_moments(int b) const { return inertia_[b]; }
   int body_type(int b) const { return type_[b]; }
+  BodyMotion body_motion(int b) const { return motion_[b]; }
   std::size_t first_sphere(int b) const { return sphere_begin_[b]; }
   std::size_t sphere_count(int b) const { return sphere_begin_[b + 1] - sphere_begin_[b]; }
   const Vec3& sphere_position(std::size_t s) const { return sphere_pos_[s]; }
@@ -329,6 +333,7 @@ class World {
   EnergyTally tally_;
 
   std::unique_ptr<BulletBackend> bullet_;
+  std::unique_ptr<StabilityMonitor> stability_;
 };
 
 }  // namespace seedsim
