@@ -484,19 +484,60 @@ Diagnosis diagnose(FeatureSet fs, const Model& initial, const DiagnoseOptions& o
     rd.base = base;
     rd.phases = locate(F, base, o.alpha);
     rd.candidates = name_candidates(F, base, o);
+    // Scans along each candidate's axis: phi on a geometric grid over its range, with the
+    // baseline as fitted, with its compensation undone in proportion, and with the user's start
+    // values (one simulation each). The score test is linear at the fitted baseline; when the
+    // baseline is far off (a misspecified model can drive a parameter to its bound), the scan
+    // still sees a mechanism that removes most of the misfit, so a drop of chi2 by more than 10
+    // along the axis screens a candidate too. The refit and its tests decide either way.
+    std::vector<std::vector<ModelParams>> scans(rd.candidates.size());
+    for (std::size_t ci = 0; ci < rd.candidates.size(); ++ci) {
+      Candidate& c = rd.candidates[ci];
+      if (!c.skipped.empty()) continue;
+      const Mechanism& m = mechanism(c.name);
+      for (int g = 0; g < 12; ++g) {
+        const double lo = m.null_value + m.probe_step, hi = m.parameter.upper;
+        const double phi = m.on_boundary
+                               ? lo * std::pow(hi / lo, g / 11.0)
+                               : m.parameter.lower * std::pow(hi / m.parameter.lower, g / 11.0);
+        for (int variant = 0; variant < 3; ++variant) {
+          ModelParams q = variant == 2 ? initial.params : base.model.params;
+          for (const std::string& on : current.on) {  // mechanisms on keep their fitted values
+            const ParameterInfo& pi = mechanism(on).parameter;
+            q.*(pi.field) = base.model.params.*(pi.field);
+          }
+          q.*(m.parameter.field) = phi;
+          if (variant == 1) {
+            const double ref = std::max(std::max(c.estimate, c.mde), 1e-300);
+            for (const Compensation& cp : c.compensation)
+              for (const ParameterInfo& pi : baseline_parameters())
+                if (pi.name == cp.parameter)
+                  q.*(pi.field) = std::clamp(q.*(pi.field) - cp.shift * (phi - m.null_value) / ref,
+                                             pi.lower, pi.upper);
+          }
+          scans[ci].push_back(q);
+        }
+      }
+      double best = base.chi2;
+      for (const ModelParams& q : scans[ci])
+        best = std::min(best, chi2_of(F, F.simulate(q), false));
+      c.scan_gain = base.chi2 - best;
+    }
     std::vector<std::size_t> screened;
     for (std::size_t i = 0; i < rd.candidates.size(); ++i)
-      if (rd.candidates[i].skipped.empty() && rd.candidates[i].p_holm < o.alpha_screen)
+      if (rd.candidates[i].skipped.empty() &&
+          (rd.candidates[i].p_holm < o.alpha_screen || rd.candidates[i].scan_gain > 10.0))
         screened.push_back(i);
     std::sort(screened.begin(), screened.end(), [&](std::size_t a, std::size_t b) {
-      return rd.candidates[a].p < rd.candidates[b].p;
+      return rd.candidates[a].scan_gain > rd.candidates[b].scan_gain;
     });
     if (screened.size() > static_cast<std::size_t>(o.max_candidates))
       screened.resize(static_cast<std::size_t>(o.max_candidates));
     {
       std::string s = "round " + std::to_string(round + 1) + ": score tests";
       for (const Candidate& c : rd.candidates)
-        if (c.skipped.empty()) s += " " + c.name + " z=" + fmt(c.z, 2);
+        if (c.skipped.empty())
+          s += " " + c.name + " z=" + fmt(c.z, 2) + " (scan " + fmt(c.scan_gain, 3) + ")";
       progress(o, s + "; " + std::to_string(screened.size()) + " screened for refit");
     }
     const int k_base = static_cast<int>(base.free.size());
@@ -522,28 +563,7 @@ Diagnosis diagnose(FeatureSet fs, const Model& initial, const DiagnoseOptions& o
           }
       }
       mj.params.*(m.parameter.field) = m.null_value;
-      // the scan: phi on a geometric grid over its range, with the baseline as fitted and with
-      // its compensation undone in proportion
-      std::vector<ModelParams> scan;
-      for (int g = 0; g < 12; ++g) {
-        const double lo = m.null_value + m.probe_step, hi = m.parameter.upper;
-        const double phi = m.on_boundary
-                               ? lo * std::pow(hi / lo, g / 11.0)
-                               : m.parameter.lower * std::pow(hi / m.parameter.lower, g / 11.0);
-        for (int undo = 0; undo < 2; ++undo) {
-          ModelParams q = base.model.params;
-          q.*(m.parameter.field) = phi;
-          if (undo) {
-            const double ref = std::max(std::max(c.estimate, c.mde), 1e-300);
-            for (const Compensation& cp : c.compensation)
-              for (const ParameterInfo& pi : baseline_parameters())
-                if (pi.name == cp.parameter)
-                  q.*(pi.field) = std::clamp(q.*(pi.field) - cp.shift * (phi - m.null_value) / ref,
-                                             pi.lower, pi.upper);
-          }
-          scan.push_back(q);
-        }
-      }
+      const std::vector<ModelParams>& scan = scans[ci];
       Refit rf;
       rf.name = c.name;
       rf.fit = fit_model(F, mj, o, &start, scan);
@@ -600,6 +620,7 @@ Diagnosis diagnose(FeatureSet fs, const Model& initial, const DiagnoseOptions& o
     int best = -1;
     for (std::size_t i = 0; i < rd.refits.size(); ++i) {
       Refit& rf = rd.refits[i];
+      const Mechanism& m = mechanism(rf.name);
       rf.p_holm = adj[i];
       if (!(rf.p_holm < o.alpha))
         rf.reasons.push_back("likelihood-ratio p (Holm) " + fmt(rf.p_holm) + " >= " + fmt(o.alpha));
@@ -610,6 +631,10 @@ Diagnosis diagnose(FeatureSet fs, const Model& initial, const DiagnoseOptions& o
         rf.reasons.push_back("held-out fit does not improve (gain " + fmt(rf.holdout_gain) +
                              ", 95 % interval " + fmt(rf.holdout_lo) + " to " + fmt(rf.holdout_hi) +
                              ")");
+      if (!(m.on_boundary ? rf.phi_lo > m.null_value
+                          : rf.phi_lo > m.null_value || rf.phi_hi < m.null_value))
+        rf.reasons.push_back("95 % interval of " + m.parameter.name + " reaches its null value " +
+                             fmt(m.null_value));
       if (rf.pinned)
         rf.reasons.push_back(
             "fitted value pinned at its range limit (it stands in for "

@@ -91,6 +91,7 @@ struct Candidate {
   std::vector<std::pair<std::string, double>> phase_z;
   std::vector<Compensation> compensation;
   std::vector<KindConcealment> by_kind;
+  double scan_gain = 0;   ///< chi2 drop found by the scan along the candidate's axis
   bool screened = false;  ///< refitted
   std::string skipped;    ///< why not tested (e.g. needs plasticity)
 };

@@ -54,6 +54,7 @@ struct CompressionValues {
   std::vector<int> samples;        // samples averaged per feature
   std::vector<double> t_lo, t_hi;  // time windows
   double offset = 0, noise = 0;
+  int n_ref = 0;  ///< samples the offset was estimated from
 };
 
 CompressionValues compression_values(const std::vector<double>& t, const std::vector<double>& d,
@@ -65,15 +66,20 @@ CompressionValues compression_values(const std::vector<double>& t, const std::ve
   if (d[i_max] <= 0.0)
     throw InputError(file, "compression recording never passes first touch (displacement <= 0)");
   if (measure) {
+    // The zero of the load cell from every sample without contact: the approach and, after
+    // detachment, the withdrawal (a seed that is not touching the soil carries no force, with
+    // or without adhesion). The offset's own error is common to every feature of the recording
+    // (a shift the diagonal feature covariance does not see), so it is kept small by using all
+    // these samples, and its standard error is added to every feature's floor.
     std::vector<double> pre;
     for (std::size_t i = 0; i < i_max; ++i)
       if (d[i] < -2e-5) pre.push_back(f[i]);
-    if (pre.size() < 5)
-      for (std::size_t i = i_max; i < d.size(); ++i)
-        if (d[i] < 2.0 * kDetachedBelow) pre.push_back(f[i]);
+    for (std::size_t i = i_max; i < d.size(); ++i)
+      if (d[i] < 2.0 * kDetachedBelow) pre.push_back(f[i]);
     if (pre.size() >= 5) {
-      out.offset = median(pre);
+      out.offset = std::accumulate(pre.begin(), pre.end(), 0.0) / static_cast<double>(pre.size());
       out.noise = mad_sigma(pre);
+      out.n_ref = static_cast<int>(pre.size());
     }
   }
   auto window = [&](std::size_t a, std::size_t b, double lo, double hi) {
@@ -277,10 +283,17 @@ void assign_scatter(std::vector<Feature>& fs, const std::vector<std::vector<doub
     if (it != pooled.end() && it->second.second > 0) rho2 = it->second.first / it->second.second;
     const double tau2 = ft.floor * ft.floor + rho2 * ft.observed * ft.observed;
     double var = tau2;
+    double dof = 0.0;
     if (std::isfinite(s2[f])) {
-      const double dof = static_cast<double>(reps[f].size() - 1);
+      dof = static_cast<double>(reps[f].size() - 1);
       var = (dof * s2[f] + kPriorDof * tau2) / (dof + kPriorDof);
     }
+    // A variance estimated from nu = dof + prior degrees of freedom makes the standardised
+    // residual t-distributed with nu degrees of freedom; its variance nu / (nu - 2) is carried
+    // into sigma so the chi-square and normal laws of the tests stay calibrated with two or
+    // three replicates (without it the null case over-flags the phases).
+    const double nu = dof + kPriorDof;
+    var *= nu / (nu - 2.0);
     ft.sigma_single = std::sqrt(std::max(var, ft.floor * ft.floor));
     ft.sigma = ft.sigma_single / std::sqrt(std::max(ft.n_fit, 1));
     if (ft.n_holdout > 0) ft.sigma_holdout = ft.sigma_single / std::sqrt(ft.n_holdout);
@@ -407,7 +420,9 @@ FeatureSet build_features(const RecordingSet& set_in, Holdout holdout) {
             f.window_lo = -1.0;
             f.window_hi = kDetachedBelow * 1e3;
           }
-          f.floor = std::max(noise, 1e-5) / std::sqrt(static_cast<double>(fv.front().samples[k]));
+          const double sn = std::max(noise, 1e-5);
+          f.floor =
+              sn * std::sqrt(1.0 / fv.front().samples[k] + 1.0 / std::max(fv.front().n_ref, 1));
           const double mean = std::accumulate(a.begin(), a.end(), 0.0) / a.size();
           if (k < nl) {
             f.phase = "loading";
@@ -524,10 +539,14 @@ std::vector<double> FeatureSet::simulate(const ModelParams& p) const {
       }
       o[0] = accel;
       o[1] = t_imp;
+      // Only flights the camera would call flights (apex above the recording's threshold) are
+      // matched to the recorded bounces: a micro-flight of a few um (EEPA chatter at capture)
+      // would otherwise shift every later bounce by one.
+      std::vector<double> seen;
+      for (double a : d.apex)
+        if (a + seed.radius - z_rest > c.rest_offset) seen.push_back(a + seed.radius - z_rest);
       for (int k = 0; k < c.n_apex; ++k)
-        o[2 + k] = k < static_cast<int>(d.apex.size())
-                       ? d.apex[static_cast<std::size_t>(k)] + seed.radius - z_rest
-                       : 0.0;
+        o[2 + k] = k < static_cast<int>(seen.size()) ? seen[static_cast<std::size_t>(k)] : 0.0;
       o[2 + c.n_apex] = roll;
     }
   }
