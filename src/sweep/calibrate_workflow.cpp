@@ -252,15 +252,32 @@ int Workflow::go() {
     if (!k) held.push_back(f.name + "=" + format_value(std::stod(fmt(0.5 * (f.low + f.high), 12))));
   }
   fixed.insert(fixed.end(), held.begin(), held.end());
-  Design ccd = calibration::central_composite(kept, o_.ccd_type, o_.ccd_centre);
+  // One factor has no composite design: five equally spaced levels over its range (coded
+  // -1 .. 1) and the centre points, enough for the quadratic and its lack of fit.
+  Design ccd = [&] {
+    if (kept.size() > 1) return calibration::central_composite(kept, o_.ccd_type, o_.ccd_centre);
+    const std::size_t extra = o_.ccd_centre > 0 ? o_.ccd_centre - 1 : 0;
+    Eigen::MatrixXd c(static_cast<Eigen::Index>(5 + extra), 1);
+    std::vector<calibration::PointType> types;
+    for (int i = 0; i < 5; ++i) {
+      c(i, 0) = -1.0 + 0.5 * i;
+      types.push_back(i == 2 ? calibration::PointType::centre : calibration::PointType::edge);
+    }
+    for (std::size_t i = 0; i < extra; ++i) {
+      c(static_cast<Eigen::Index>(5 + i), 0) = 0.0;
+      types.push_back(calibration::PointType::centre);
+    }
+    return Design("levels_5", kept, c, types);
+  }();
   say("stage 2/4: central composite (" + std::string(calibration::to_string(o_.ccd_type)) + "), " +
       std::to_string(ccd.run_count()) + " runs on " + std::to_string(kept.size()) + " factors");
   const SweepFile cf = run("ccd", design_spec(ccd, fixed));
   fill(ccd, cf, o_.response);
   calibration::write_design_csv(ccd, o_.out / "ccd.csv");
   md << "## 2. Central composite design\n\n"
-     << calibration::to_string(o_.ccd_type) << " composite design, " << ccd.run_count() << " runs ("
-     << o_.ccd_centre << " centre points) on";
+     << (kept.size() > 1 ? std::string(calibration::to_string(o_.ccd_type)) + " composite design"
+                         : std::string("one factor: five levels over its range"))
+     << ", " << ccd.run_count() << " runs (" << o_.ccd_centre << " centre points) on";
   for (const auto& k : kept) md << " `" << k.name << "` [" << k.low << ", " << k.high << "]";
   md << " (`ccd.csv`, `ccd.h5`). " << cf.count(Status::failed) << " run(s) failed.";
   if (!held.empty()) {
@@ -326,10 +343,12 @@ int Workflow::go() {
     }
   }
   md << md_escape_block(calibration::family_text(*fit, fam, sel, "distance to the design centre"))
-     << "\nOne angle does not identify " << kept.size()
-     << " parameters: the whole family above (`family.csv`) reproduces the target on the "
-        "fitted surface; the member closest to the design centre (coded distance) is chosen "
-        "and validated below.\n\n";
+     << "\n";
+  if (kept.size() > 1)
+    md << "One angle does not identify " << kept.size()
+       << " parameters: the whole family above (`family.csv`) reproduces the target on the "
+          "fitted surface; the member closest to the design centre (coded distance) is chosen "
+          "and validated below.\n\n";
   std::vector<std::string> figs;
   for (std::size_t a = 0; a < kept.size(); ++a)
     for (std::size_t b = a + 1; b < kept.size(); ++b) {

@@ -34,6 +34,11 @@ if(TARGET seedsim_sweep)
     SOURCES test_calibrate.cpp LIBS seedsim_sweep nlohmann_json::nlohmann_json)
   target_compile_definitions(calibration_sweep PRIVATE ${_sweep_defs})
   target_compile_definitions(calibration_calibrate PRIVATE ${_sweep_defs})
+  if(TARGET repose AND TARGET slide)  # the DEM test of calibrate
+    target_compile_definitions(calibration_calibrate PRIVATE
+      SEEDSIM_REPOSE_EXE_DEFAULT="$<TARGET_FILE:repose>")
+    add_dependencies(calibration_calibrate repose slide)
+  endif()
   add_dependencies(calibration_sweep sweep identity_model)
   add_dependencies(calibration_calibrate calibrate identity_model)
   set(_sweep_tests calibration_sweep calibration_calibrate)

@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdlib>
 #include <nlohmann/json.hpp>
 #include <set>
 
@@ -124,3 +125,75 @@ TEST(CalibrateIdentity, ClearErrors) {
   EXPECT_EQ(sweep_test::run({SEEDSIM_CALIBRATE_EXE, "--help"}, dir / "h.log"), 0);
   EXPECT_NE(sweep_test::read(dir / "h.log").find("--slide-measured"), std::string::npos);
 }
+
+// calibrate on the repose scenario's ci preset (a DEM run each, ~16 s of CPU on this machine
+// type): one factor, soil-soil surface energy over 0.2 .. 4 J/m^2, five levels + no extra
+// centre points, target the paper's 36.05 deg (20 % moisture), one validation run, the slide's
+// ci preset at the chosen set. Measured here: the ci pile's image angle was 34.4 deg at 0.2
+// J/m^2 and 38.6 deg at 2 J/m^2, so the target lies inside the swept range. What is checked:
+//  - every run is done (the runner drives the real scenarios: presets, --set, seeds, summaries);
+//  - the sweep's recorded angle of run 0 equals a direct `repose` run with the same overrides
+//    and seed, bit for bit (parameters arrive by name exactly as a user's --set);
+//  - the target is reached on the fitted surface, and the validation run at the chosen set is
+//    within 5 deg of it. 5 deg because the ci pile (8 seeds, ~300 soil particles) is a lumpy
+//    mound whose image angle moves by about 3 deg from seed to seed (the scenario's own
+//    regression allows 3 deg for one stored run; here the seed and the parameter both change);
+//  - the slide ran and its relative error against 26.62 deg (the slide ci figure for soil_20,
+//    scenarios/README.md) is finite: the slide's seed sits on a soil-material plane, so the
+//    soil-soil factor does not move it and the error stays small (below 10 %).
+// SEEDSIM_TEST_REPOSE_EXE / SEEDSIM_TEST_SLIDE_EXE may name other executables (a developer
+// whose tree's engine is mid-change); by default this build's.
+#ifdef SEEDSIM_REPOSE_EXE_DEFAULT
+TEST(CalibrateRepose, CiPresetReachesTheTarget) {
+  const auto dir = sweep_test::scratch();
+  const char* rep_env = std::getenv("SEEDSIM_TEST_REPOSE_EXE");
+  const char* sli_env = std::getenv("SEEDSIM_TEST_SLIDE_EXE");
+  const std::string repose = rep_env ? rep_env : "repose", slide = sli_env ? sli_env : "slide";
+  const std::vector<std::string> cmd{SEEDSIM_CALIBRATE_EXE,
+                                     "--scenario",
+                                     repose,
+                                     "--preset",
+                                     "ci",
+                                     "--screening",
+                                     "none",
+                                     "-f",
+                                     "soil_soil.surface_energy:J/m^2:0.2:4",
+                                     "--ccd-centre",
+                                     "1",
+                                     "--target",
+                                     "36.05",
+                                     "--validation-replicates",
+                                     "1",
+                                     "--slide-scenario",
+                                     slide,
+                                     "--slide-measured",
+                                     "26.62",
+                                     "-o",
+                                     (dir / "cal").string(),
+                                     "-j",
+                                     "2"};
+  ASSERT_EQ(sweep_test::run(cmd, dir / "cal.log"), 0) << sweep_test::read(dir / "cal.log");
+  const SweepFile ccd = SweepFile::read(dir / "cal" / "ccd.h5");
+  EXPECT_EQ(ccd.count(Status::done), 5u);
+  EXPECT_EQ(SweepFile::read(dir / "cal" / "validation.h5").count(Status::done), 1u);
+  EXPECT_EQ(SweepFile::read(dir / "cal" / "slide.h5").count(Status::done), 1u);
+
+  // Run 0 again by hand.
+  std::vector<std::string> direct{
+      repose.find('/') != std::string::npos ? repose : SEEDSIM_REPOSE_EXE_DEFAULT,
+      "--preset",
+      "ci",
+      "--quiet",
+      "--out",
+      (dir / "direct").string()};
+  for (const auto& a : ccd.spec().assignments(0)) direct.insert(direct.end(), {"--set", a});
+  ASSERT_EQ(sweep_test::run(direct, dir / "direct.log"), 0) << sweep_test::read(dir / "direct.log");
+  const auto d = read_json(dir / "direct" / "repose_summary.json");
+  EXPECT_EQ(d["repose_angle_deg"].get<double>(), ccd.response("repose_angle_deg")[0]);
+
+  const auto j = read_json(dir / "cal" / "calibration.json");
+  ASSERT_TRUE(j["reached"].get<bool>());
+  EXPECT_NEAR(j["validation"]["mean"].get<double>(), 36.05, 5.0);
+  EXPECT_LT(j["slide"]["relative_error_percent"].get<double>(), 10.0);
+}
+#endif
