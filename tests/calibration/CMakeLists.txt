@@ -31,7 +31,7 @@ if(TARGET seedsim_sweep)
   seedsim_add_test(calibration_sweep LABEL scenario
     SOURCES test_sweep.cpp LIBS seedsim_sweep)
   seedsim_add_test(calibration_calibrate LABEL scenario
-    SOURCES test_calibrate.cpp LIBS seedsim_sweep nlohmann_json::nlohmann_json)
+    SOURCES test_calibrate.cpp LIBS seedsim_sweep seedsim_calibration nlohmann_json::nlohmann_json)
   target_compile_definitions(calibration_sweep PRIVATE ${_sweep_defs})
   target_compile_definitions(calibration_calibrate PRIVATE ${_sweep_defs})
   if(TARGET repose AND TARGET slide)  # the DEM test of calibrate
