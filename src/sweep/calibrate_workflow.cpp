@@ -322,7 +322,13 @@ int Workflow::go() {
     }
     md << "The fitted surface does not reach " << o_.target
        << " deg inside the design region (simulated responses " << fmt(lo) << " .. " << fmt(hi)
-       << " deg): widen the factor ranges or check the target.\n";
+       << " deg, residual sd " << fmt(fit->residual_std()) << " deg, R^2 "
+       << fmt(fit->r_squared(), 3) << "): ";
+    if (o_.target >= lo && o_.target <= hi)
+      md << "the runs scatter around the target without a trend the surface can follow; more "
+            "replicates (-r), a larger preset or other factors are needed.\n";
+    else
+      md << "widen the factor ranges or check the target.\n";
     std::ofstream(o_.out / "report.md") << md.str();
     js["reached"] = false;
     std::ofstream(o_.out / "calibration.json") << js.dump(2) << "\n";
