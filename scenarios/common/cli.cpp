@@ -58,6 +58,7 @@ Setup Setup::load(const CommonOptions& o) {
   s.bed_spec = BedSpec::read(s.config);
   s.dt_fraction = s.config.number("run.dt_fraction", 0.0, 0.4, true, false);
   s.frame_interval = s.config.positive("run.frame_interval_s");
+  s.out = o.out_dir();
   return s;
 }
 
@@ -66,6 +67,8 @@ WorldConfig Setup::world_config() const {
   cfg.mode = contact_mode(contacts);
   cfg.default_dt_fraction = dt_fraction;
   cfg.record_contacts = true;
+  // An unstable run's state goes beside the run's other output, not to the system's tmp.
+  if (!out.empty()) cfg.stability.dump_dir = out / "unstable";
   return cfg;
 }
 

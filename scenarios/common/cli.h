@@ -60,6 +60,7 @@ struct Setup {
   BedSpec bed_spec;
   double dt_fraction = 0.2;      ///< run.dt_fraction
   double frame_interval = 0.01;  ///< run.frame_interval_s (unit: s)
+  std::filesystem::path out;     ///< --out: where an unstable run writes its state too
   /// Reads seed.shape, the parameter set, bed.*, run.dt_fraction, run.frame_interval_s.
   static Setup load(const CommonOptions& o);
   WorldConfig world_config() const;

@@ -7,7 +7,7 @@ target_link_libraries(seedsim_repose PUBLIC seedsim_common Eigen3::Eigen
 
 # The scenario (needs the common scenario infrastructure).
 if(TARGET seedsim_scenario)
-  add_library(seedsim_repose_case STATIC repose_case.cpp)
+  add_library(seedsim_repose_case STATIC repose_case.cpp pile_csv.cpp)
   target_link_libraries(seedsim_repose_case PUBLIC seedsim_repose seedsim_scenario
     PRIVATE seedsim_options)
   add_executable(repose repose.cpp)

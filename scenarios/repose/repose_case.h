@@ -15,6 +15,7 @@
 #include "config.h"
 #include "engine/world.h"
 #include "params.h"
+#include "pile_csv.h"
 #include "repose_measure.h"
 #include "shapes/clump.h"
 
@@ -77,21 +78,5 @@ struct PileMeasure {
 
 PileMeasure measure_pile(const std::vector<Particle>& spheres, double surface_z, double half_width,
                          const ReposeSpec& spec);
-
-/// A pile as data: every sphere whose top is above `surface_z - 3 mm` (the side views' window),
-/// with the bed's surface height and the half width the views span, so a pile can be measured
-/// again later (`repose --pile FILE`) or kept as a test case.
-struct PileSpheres {
-  std::vector<Particle> spheres;
-  double surface_z = 0.0;   ///< (unit: m)
-  double half_width = 0.0;  ///< (unit: m)
-};
-
-/// CSV: comment lines `# surface_z_m = <v>` and `# half_width_m = <v>`, the header
-/// `x_m,y_m,z_m,r_m`, one sphere per row (SI units).
-void write_pile_csv(const std::filesystem::path& path, const PileSpheres& pile,
-                    const std::vector<std::string>& comments = {});
-/// Strict reader of write_pile_csv's format; InputError naming file, line and column.
-PileSpheres read_pile_csv(const std::filesystem::path& path);
 
 }  // namespace seedsim::repose

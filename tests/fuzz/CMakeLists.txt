@@ -8,6 +8,7 @@
 #   fuzz_mesh    shapes/mesh_io.cpp + mesh.cpp: OBJ, STL and PLY through assimp, weld, repair
 #   fuzz_design  src/calibration/design_csv.cpp: design CSV files
 #   fuzz_recording  src/diagnosis/recording_set.cpp: recording CSVs and experiment.toml
+#   fuzz_pile    scenarios/repose/pile_csv.cpp: saved piles (repose --pile)
 #
 # Run one: build-fuzz/fuzz_clump -runs=20000 <new-dir> tests/fuzz/corpus/clump
 # (libFuzzer adds what it finds to the FIRST directory: give an empty one to keep the checked-in
@@ -54,3 +55,6 @@ seedsim_fuzz(fuzz_design SOURCES ${SEEDSIM_ROOT}/src/calibration/design_csv.cpp
   ${SEEDSIM_ROOT}/src/calibration/design.cpp LIBS Eigen3::Eigen)
 seedsim_fuzz(fuzz_recording SOURCES ${SEEDSIM_ROOT}/src/diagnosis/recording_set.cpp
   ${SEEDSIM_ROOT}/src/io/csv.cpp LIBS tomlplusplus::tomlplusplus)
+seedsim_fuzz(fuzz_pile SOURCES ${SEEDSIM_ROOT}/scenarios/repose/pile_csv.cpp
+  ${SEEDSIM_ROOT}/src/io/csv.cpp LIBS Eigen3::Eigen)
+target_include_directories(fuzz_pile PRIVATE ${SEEDSIM_ROOT}/scenarios/repose)
