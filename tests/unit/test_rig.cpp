@@ -78,14 +78,15 @@ TEST(Rig, CsvOfALoadUnloadReloadPathMatchesTheClosedForms) {
 
   // 1. the first leg is the virgin loading curve f0 + k1 delta^n
   std::size_t k = 1;
-  for (; rows[k].overlap < dmax * (1 - 1e-12); ++k) {
+  for (; k < rows.size() && rows[k].overlap < dmax * (1 - 1e-12); ++k) {
     ASSERT_EQ(rows[k].branch, "loading");
     ASSERT_NEAR(rows[k].force, f0 + k1 * std::pow(rows[k].overlap, n), 1e-12);
   }
   // 2. delta_p = lambda_p^(1/n) delta_max, and the unloading follows the k2 line
+  ASSERT_LT(k, rows.size()) << "the path never reached delta_max";
   EXPECT_NEAR(rows[k].delta_p, dp, 1e-15);
   double f_lowest = 0.0;
-  for (++k; rows[k].overlap > 3e-6 * (1 + 1e-12); ++k) {
+  for (++k; k < rows.size() && rows[k].overlap > 3e-6 * (1 + 1e-12); ++k) {
     if (rows[k].branch == "unloading") {
       ASSERT_NEAR(rows[k].force, f0 + k2 * (std::pow(rows[k].overlap, n) - std::pow(dp, n)), 1e-12);
     } else {
@@ -94,12 +95,13 @@ TEST(Rig, CsvOfALoadUnloadReloadPathMatchesTheClosedForms) {
     }
     f_lowest = std::min(f_lowest, rows[k].force);
   }
+  ASSERT_LT(k, rows.size()) << "the path never came back to 3 um";
   // 3. the adhesive minimum f0 - F_a (sampled at 10 nm, so within slope * step)
   EXPECT_NEAR(f_lowest, f0 - f_a, 1.5 * k2 * std::sqrt(dmin) * 1e-8);
   EXPECT_GE(f_lowest, f0 - f_a - 1e-12) << "the sampled minimum cannot lie below the true one";
   // 4. reloading rejoins the k1 line and goes on to 30 um; then the contact ends
   bool rejoined = false;
-  for (++k; rows[k].overlap < 30e-6 * (1 - 1e-12); ++k) {
+  for (++k; k < rows.size() && rows[k].overlap < 30e-6 * (1 - 1e-12); ++k) {
     if (rows[k].branch == "loading") {
       rejoined = true;
       ASSERT_NEAR(rows[k].force, f0 + k1 * std::pow(rows[k].overlap, n), 1e-12);
@@ -112,7 +114,8 @@ TEST(Rig, CsvOfALoadUnloadReloadPathMatchesTheClosedForms) {
   EXPECT_EQ(rows.back().stored, 0.0);
   // stored energy at the first peak: k2 line integral from dp to dmax plus f0 dmax
   std::size_t peak = 0;
-  while (rows[peak].overlap < dmax * (1 - 1e-12)) ++peak;
+  while (peak < rows.size() && rows[peak].overlap < dmax * (1 - 1e-12)) ++peak;
+  ASSERT_LT(peak, rows.size());
   const double stored = k2 * ((std::pow(dmax, n + 1) - std::pow(dp, n + 1)) / (n + 1) -
                               std::pow(dp, n) * (dmax - dp)) +
                         f0 * dmax;
