@@ -263,9 +263,9 @@ CompressionResult run_compression(const CommonOptions& opt) {
   // Figure 9 of the paper: force against displacement, pressing and withdrawing.
   io::PlotSpec p;
   char title[200];
-  std::snprintf(
-      title, sizeof title, "compression %s, %s: peak %.3g N, pull-off %.3g N (%.1f x weight)",
-      s.params.set_name.c_str(), to_string(s.contacts), acc.peak, pull_off, -pull_off / weight);
+  std::snprintf(title, sizeof title, "%s, %s: peak %.3g N, pull-off %.3g N (%.2g x weight)",
+                s.params.set_name.c_str(), to_string(s.contacts), acc.peak, pull_off,
+                -pull_off / weight);
   p.title = title;
   p.x_label = "probe displacement past first touch (mm)";
   p.y_label = "force on the probe (N)";
@@ -278,10 +278,25 @@ CompressionResult run_compression(const CommonOptions& opt) {
   if (up.x.empty() && down.x.empty()) down.x = {0.0}, down.y = {0.0};
   p.series = {down, up};
   const double paper = paper_pull_off(s.params.moisture_percent);
-  if (std::isfinite(paper)) {
+  // The paper's mean pull-off as a line when it is on the curve's scale; beyond five times the
+  // curve's force range the line would flatten the curve to nothing, so it is named in the
+  // x label instead.
+  double f_lo = 0, f_hi = 0;
+  for (const CompressionSample& smp : res.curve) {
+    f_lo = std::min(f_lo, smp.force);
+    f_hi = std::max(f_hi, smp.force);
+  }
+  if (std::isfinite(paper) && std::abs(paper) <= 5 * (f_hi - f_lo)) {
     double lo_x = 0, hi_x = cs.max_depth * 1e3;
     for (const CompressionSample& smp : res.curve) lo_x = std::min(lo_x, smp.displacement * 1e3);
     p.series.push_back({"paper Table 1 mean pull-off", {lo_x, hi_x}, {paper, paper}});
+  } else if (std::isfinite(paper)) {
+    char note[160];
+    std::snprintf(note, sizeof note,
+                  "probe displacement past first touch (mm); paper Table 1 mean pull-off %.3g N "
+                  "(off this scale)",
+                  paper);
+    p.x_label = note;
   }
   io::write_plot_png(out / "compression.png", p);
 

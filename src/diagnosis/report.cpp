@@ -57,20 +57,6 @@ nlohmann::json phases_json(const std::vector<PhaseStat>& ps) {
   return a;
 }
 
-const char* kind_plural(Kind k) {
-  switch (k) {
-    case Kind::compression:
-      return "compression";
-    case Kind::drop:
-      return "drop";
-    case Kind::slide:
-      return "slide";
-    case Kind::repose:
-      return "repose";
-  }
-  return "?";
-}
-
 }  // namespace
 
 nlohmann::json to_json(const Diagnosis& d) {
@@ -326,7 +312,7 @@ void write_report(const Diagnosis& d, const std::filesystem::path& dir) {
           comp += cp.parameter + " " + (cp.shift > 0 ? "+" : "") + f3(cp.shift, 2) + "; ";
       for (const KindConcealment& kc : c.by_kind)
         if (kc.kappa < 0.2)
-          hidden += std::string(kind_plural(kc.kind)) + " (kappa " + f3(kc.kappa, 2) + ", by " +
+          hidden += std::string(to_string(kc.kind)) + " (kappa " + f3(kc.kappa, 2) + ", by " +
                     kc.absorbed_by + "); ";
       m << "| " << c.name << " | " << c.parameter << " | " << f3(c.z) << " | " << f3(c.p_holm)
         << " | " << f3(c.kappa, 2) << " | " << f3(c.estimate) << " " << c.unit << " | "
