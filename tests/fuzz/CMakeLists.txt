@@ -9,6 +9,7 @@
 #   fuzz_design  src/calibration/design_csv.cpp: design CSV files
 #   fuzz_recording  src/diagnosis/recording_set.cpp: recording CSVs and experiment.toml
 #   fuzz_pile    scenarios/repose/pile_csv.cpp: saved piles (repose --pile)
+#   fuzz_rig     scenarios/rig/rig.cpp: the single-contact rig's TOML file
 #
 # Run one: build-fuzz/fuzz_clump -runs=20000 <new-dir> tests/fuzz/corpus/clump
 # (libFuzzer adds what it finds to the FIRST directory: give an empty one to keep the checked-in
@@ -58,3 +59,8 @@ seedsim_fuzz(fuzz_recording SOURCES ${SEEDSIM_ROOT}/src/diagnosis/recording_set.
 seedsim_fuzz(fuzz_pile SOURCES ${SEEDSIM_ROOT}/scenarios/repose/pile_csv.cpp
   ${SEEDSIM_ROOT}/src/io/csv.cpp LIBS Eigen3::Eigen)
 target_include_directories(fuzz_pile PRIVATE ${SEEDSIM_ROOT}/scenarios/repose)
+file(GLOB SEEDSIM_LAW_SOURCES ${SEEDSIM_ROOT}/callbacks/laws/*.cpp)
+seedsim_fuzz(fuzz_rig SOURCES ${SEEDSIM_ROOT}/scenarios/rig/rig.cpp ${SEEDSIM_LAW_SOURCES}
+  LIBS tomlplusplus::tomlplusplus Eigen3::Eigen)
+target_include_directories(fuzz_rig PRIVATE ${SEEDSIM_ROOT}/scenarios/rig
+  ${SEEDSIM_ROOT}/callbacks)

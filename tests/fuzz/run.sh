@@ -15,7 +15,7 @@ runs_of() {
   case $1 in mesh) echo 500 ;; design) echo 50000 ;; *) echo 10000 ;; esac
 }
 rm -f "$build"/crash-* "$build"/leak-* "$build"/timeout-* "$build"/oom-*
-for t in config clump mesh design recording pile; do
+for t in config clump mesh design recording pile rig; do
   scratch=$(mktemp -d)
   runs=$(($(runs_of "$t") * ${FUZZ_SCALE:-1}))
   start=$(date +%s)
