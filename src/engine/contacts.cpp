@@ -76,13 +76,17 @@ void World::rebuild_candidates() {
       }
       continue;  // the same pair reported twice (two broadphase pairs cannot, but be safe)
     }
+    // Two bodies that neither forces nor moves (a fixed or prescribed body against a wall or
+    // against another such body) have no contact physics: m* would be infinite and the damping
+    // force inf * 0. Such pairs are not candidates.
+    const std::size_t ba = r.key.body_a;
+    if (!is_free(ba) && (r.key.is_wall() || !is_free(r.key.body_b))) continue;
     Candidate c;
     c.key = r.key;
     c.sphere_a = r.sphere_a;
     c.other = r.other;
     // R* and m* of the pair, once per list instead of once per contact and step (the same
     // functions of the same constants, so the same bits).
-    const std::size_t ba = r.key.body_a;
     const double mass_a = is_free(ba) ? mass_[ba] : std::numeric_limits<double>::infinity();
     if (r.key.is_wall()) {
       c.radius_eff = law::effective_radius(sphere_radius_[r.sphere_a], 0.0);
