@@ -10,6 +10,7 @@
 
 #include "common/error.h"
 #include "common/input_text.h"
+#include "common/toml_file.h"
 #include "shapes/clump.h"
 
 namespace seedsim::shapes {
@@ -109,15 +110,7 @@ class Reader {
 Clump read_clump_file(const std::filesystem::path& path) {
   std::ifstream probe(path);
   if (!probe) throw InputError(path, "cannot open clump file");
-  toml::table root;
-  try {
-    root = toml::parse_file(path.string());
-  } catch (const toml::parse_error& e) {
-    const std::size_t line = e.source().begin.line;
-    throw InputError(path, line, e.source().begin.column,
-                     std::string("not valid TOML: ") + std::string(e.description()) +
-                         decimal_comma_hint(file_line(path, line)));
-  }
+  const toml::table root = parse_toml_file(path, "not valid TOML: ");
   Reader r(path);
   Clump c;
   {

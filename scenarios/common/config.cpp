@@ -7,6 +7,7 @@
 
 #include "common/error.h"
 #include "common/input_text.h"
+#include "common/toml_file.h"
 #include "io/csv.h"
 
 namespace seedsim::scenario {
@@ -92,13 +93,7 @@ void flatten(const toml::table& t, const std::string& prefix, const std::filesys
 
 toml::table parse(const std::filesystem::path& file) {
   if (!std::filesystem::exists(file)) throw InputError(file, "no such file");
-  try {
-    return toml::parse_file(file.string());
-  } catch (const toml::parse_error& e) {
-    const std::size_t line = e.source().begin.line;
-    throw InputError(file, line, e.source().begin.column,
-                     std::string(e.description()) + decimal_comma_hint(file_line(file, line)));
-  }
+  return parse_toml_file(file);
 }
 
 bool same_kind(const Value& a, const Value& b) {

@@ -10,6 +10,7 @@
 #include <sstream>
 
 #include "common/error.h"
+#include "common/toml_file.h"
 
 namespace seedsim::rig {
 namespace {
@@ -327,13 +328,7 @@ void write_csv(const std::filesystem::path& file, const RigResult& r) {
 }
 
 RigInputs load_toml(const std::filesystem::path& file, RigInputs in) {
-  toml::table t;
-  try {
-    t = toml::parse_file(file.string());
-  } catch (const toml::parse_error& e) {
-    throw InputError(file, e.source().begin.line, e.source().begin.column,
-                     std::string(e.description()));
-  }
+  const toml::table t = parse_toml_file(file);
   struct Num {
     const char* key;
     double* value;

@@ -12,6 +12,7 @@
 #include <sstream>
 
 #include "common/error.h"
+#include "common/toml_file.h"
 #include "diagnosis/stats.h"
 #include "io/csv.h"
 
@@ -141,13 +142,7 @@ std::string fmt(double v, int digits = 3) {
 }  // namespace
 
 Model read_model(const std::filesystem::path& file) {
-  toml::table root;
-  try {
-    root = toml::parse_file(file.string());
-  } catch (const toml::parse_error& e) {
-    throw InputError(file, e.source().begin.line, e.source().begin.column,
-                     std::string(e.description()));
-  }
+  const toml::table root = parse_toml_file(file);
   Model m;
   for (const auto& [k, node] : root)
     if (k.str() != "model")

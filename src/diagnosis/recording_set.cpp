@@ -15,6 +15,7 @@
 
 #include "common/error.h"
 #include "common/input_text.h"
+#include "common/toml_file.h"
 #include "io/csv.h"
 
 namespace seedsim::diag {
@@ -268,14 +269,7 @@ RecordingSet read_recording_set(const std::filesystem::path& dir) {
   const std::filesystem::path manifest = dir / "experiment.toml";
   if (!std::filesystem::exists(manifest))
     throw InputError(manifest, "no experiment.toml in the recording set folder");
-  toml::table root;
-  try {
-    root = toml::parse_file(manifest.string());
-  } catch (const toml::parse_error& e) {
-    throw InputError(manifest, e.source().begin.line, e.source().begin.column,
-                     std::string(e.description()) +
-                         decimal_comma_hint(file_line(manifest, e.source().begin.line)));
-  }
+  const toml::table root = parse_toml_file(manifest);
   RecordingSet set;
   set.dir = dir;
   for (const auto& [k, node] : root) {

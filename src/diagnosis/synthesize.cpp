@@ -7,6 +7,7 @@
 #include <random>
 
 #include "common/error.h"
+#include "common/toml_file.h"
 #include "diagnosis/mechanisms.h"
 
 namespace seedsim::diag {
@@ -130,13 +131,7 @@ RecordingSet synthesize(const TwinSpec& spec) {
 }
 
 TwinSpec read_twin_spec(const std::filesystem::path& file) {
-  toml::table root;
-  try {
-    root = toml::parse_file(file.string());
-  } catch (const toml::parse_error& e) {
-    throw InputError(file, e.source().begin.line, e.source().begin.column,
-                     std::string(e.description()));
-  }
+  const toml::table root = parse_toml_file(file);
   TwinSpec s;
   auto num = [&](const toml::node& n, const std::string& key) {
     const auto v = n.value<double>();
