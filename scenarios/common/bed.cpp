@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <cstring>
 #include <fstream>
+#include <functional>
 #include <map>
 #include <random>
 
@@ -267,44 +268,37 @@ Bed prepare_bed(const BedSpec& spec, const SeedSoilParams& p, const std::filesys
                  "bed %s: raining %zu particles (%d x %d per layer), then scraping at %.2f mm\n",
                  bed.key.c_str(), rained.size(), nx, ny, spec.level * 1e3);
 
-  std::vector<BedParticle> kept;
-  {
+  // A stage: the container and `start` in a fresh world, run from rest for `duration` with a
+  // progress line; `done` reads the world at its end.
+  auto stage = [&](const char* label, const std::vector<BedParticle>& start, double duration,
+                   const std::function<void(const World&, const std::vector<int>&)>& done) {
     World w(bed_world_config(spec));
     const TypeIds t = p.add_to(w);
     add_container(w, spec, t.wall);
     Bed tmp = bed;
-    tmp.particles = rained;
+    tmp.particles = start;
     const std::vector<int> ids = add_bed(w, tmp, t.soil);
     w.initialize();
-    Progress pr("bed: rain", spec.rain_time, progress);
-    while (w.time() < spec.rain_time) {
+    Progress pr(label, duration, progress);
+    while (w.time() < duration) {
       w.step();
       pr.update(w.time(), std::to_string(w.contact_count()) + " contacts");
     }
     pr.done();
-    // 2. Scrape: keep the particles whose centre is at or below the level.
+    done(w, ids);
+  };
+  // 1. Rain, then 2. scrape: keep the particles whose centre is at or below the level.
+  std::vector<BedParticle> kept;
+  stage("bed: rain", rained, spec.rain_time, [&](const World& w, const std::vector<int>& ids) {
     for (const BedParticle& q : snapshot(w, ids, rained))
       if (q.position.z() <= spec.level) kept.push_back(q);
-  }
-  {
-    // 3. Relax the scraped bed from rest.
-    World w(bed_world_config(spec));
-    const TypeIds t = p.add_to(w);
-    add_container(w, spec, t.wall);
-    Bed tmp = bed;
-    tmp.particles = kept;
-    const std::vector<int> ids = add_bed(w, tmp, t.soil);
-    w.initialize();
-    Progress pr("bed: relax", spec.relax_time, progress);
-    while (w.time() < spec.relax_time) {
-      w.step();
-      pr.update(w.time(), std::to_string(w.contact_count()) + " contacts");
-    }
-    pr.done();
+  });
+  // 3. Relax the scraped bed from rest.
+  stage("bed: relax", kept, spec.relax_time, [&](const World& w, const std::vector<int>& ids) {
     bed.particles = snapshot(w, ids, kept);
     bed.surface_z = surface_height(w, spec, 2.0 * r_max);
     bed.kinetic_energy = w.kinetic_energy();
-  }
+  });
   write_bed(bed);
   write_text_atomic(cache / ("bed-" + bed.key + ".txt"), bed_key_text(spec, p, bed.clumps));
   if (progress)

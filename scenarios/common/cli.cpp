@@ -62,6 +62,15 @@ Setup Setup::load(const CommonOptions& o) {
   return s;
 }
 
+RecordingSet Setup::recording_set(std::string name) const {
+  RecordingSet rs;
+  rs.name = std::move(name);
+  rs.seed = seed_shape;
+  rs.seed_mass_g = seed.mass * 1e3;
+  rs.soil_moisture_percent = params.moisture_percent;
+  return rs;
+}
+
 WorldConfig Setup::world_config() const {
   WorldConfig cfg;
   cfg.mode = contact_mode(contacts);

@@ -22,6 +22,7 @@
 #include "bed.h"
 #include "config.h"
 #include "params.h"
+#include "recording.h"
 #include "shapes/clump.h"
 
 namespace seedsim::scenario {
@@ -64,6 +65,8 @@ struct Setup {
   /// Reads seed.shape, the parameter set, bed.*, run.dt_fraction, run.frame_interval_s.
   static Setup load(const CommonOptions& o);
   WorldConfig world_config() const;
+  /// A recording set ([experiment] of FORMAT.md) named `name`, for this seed and soil.
+  RecordingSet recording_set(std::string name) const;
 };
 
 }  // namespace seedsim::scenario

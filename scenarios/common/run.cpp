@@ -178,6 +178,16 @@ void write_text_atomic(const std::filesystem::path& path, const std::string& tex
   std::filesystem::rename(tmp, path);
 }
 
+void add_run_bookkeeping(nlohmann::ordered_json& j, const Bed& bed, std::size_t bed_particles,
+                         const World& w) {
+  j["bed_particles"] = bed_particles;
+  j["bed_key"] = bed.key;
+  j["bed_surface_mm"] = bed.surface_z * 1e3;
+  j["time_step_s"] = w.dt();
+  j["steps"] = w.step_count();
+  j["simulated_time_s"] = w.time();
+}
+
 void write_json(const std::filesystem::path& path, const nlohmann::ordered_json& j) {
   write_text_atomic(path, j.dump(2) + "\n");
 }

@@ -10,6 +10,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "bed.h"
 #include "engine/output.h"
 #include "engine/world.h"
 
@@ -84,6 +85,11 @@ class Loop {
 
 /// Writes JSON (2-space indent) atomically: to a temporary file, then renamed.
 void write_json(const std::filesystem::path& path, const nlohmann::ordered_json& j);
+
+/// The bookkeeping a soil-bed scenario's summary ends with, in this order: bed_particles,
+/// bed_key, bed_surface_mm, time_step_s, steps, simulated_time_s.
+void add_run_bookkeeping(nlohmann::ordered_json& j, const Bed& bed, std::size_t bed_particles,
+                         const World& w);
 /// Writes text atomically (temporary file + rename); throws InputError naming the file.
 void write_text_atomic(const std::filesystem::path& path, const std::string& text);
 

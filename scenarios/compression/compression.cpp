@@ -233,20 +233,12 @@ CompressionResult run_compression(const CommonOptions& opt) {
       std::isfinite(paper_pull_off(s.params.moisture_percent))
           ? nlohmann::ordered_json(paper_pull_off(s.params.moisture_percent))
           : nlohmann::ordered_json();
-  j["bed_particles"] = soil.size();
-  j["bed_key"] = bed.key;
-  j["bed_surface_mm"] = bed.surface_z * 1e3;
-  j["time_step_s"] = w.dt();
-  j["steps"] = w.step_count();
-  j["simulated_time_s"] = w.time();
+  add_run_bookkeeping(j, bed, soil.size(), w);
   j["frames"] = loop.frames_written();
 
   // Recording set (FORMAT.md): the curve as the lab's texture analyser would export it.
-  RecordingSet rs;
-  rs.name = "seedsim compression, " + s.params.set_name + ", " + to_string(s.contacts);
-  rs.seed = s.seed_shape;
-  rs.seed_mass_g = s.seed.mass * 1e3;
-  rs.soil_moisture_percent = s.params.moisture_percent;
+  RecordingSet rs =
+      s.recording_set("seedsim compression, " + s.params.set_name + ", " + to_string(s.contacts));
   Recording r;
   r.kind = "compression";
   r.file = "compression_" + std::to_string(cs.trial) + ".csv";

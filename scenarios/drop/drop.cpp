@@ -239,18 +239,10 @@ DropResult run_drop(const CommonOptions& opt) {
   j["energy_max_rise_J"] = acc.max_rise;
   j["seed_shape"] = s.seed_shape;
   j["seed_mass_g"] = s.seed.mass * 1e3;
-  j["bed_particles"] = soil.size();
-  j["bed_key"] = bed.key;
-  j["bed_surface_mm"] = bed.surface_z * 1e3;
-  j["time_step_s"] = w.dt();
-  j["steps"] = w.step_count();
-  j["simulated_time_s"] = w.time();
+  add_run_bookkeeping(j, bed, soil.size(), w);
 
-  RecordingSet rs;
-  rs.name = "seedsim drop, " + s.params.set_name + ", " + to_string(s.contacts);
-  rs.seed = s.seed_shape;
-  rs.seed_mass_g = s.seed.mass * 1e3;
-  rs.soil_moisture_percent = s.params.moisture_percent;
+  RecordingSet rs =
+      s.recording_set("seedsim drop, " + s.params.set_name + ", " + to_string(s.contacts));
   Recording r;
   r.kind = "drop";
   r.file = "drop_h" + std::to_string(std::lround(ds.height * 1e3)) + "_" +

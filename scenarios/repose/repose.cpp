@@ -210,11 +210,8 @@ int main(int argc, char** argv) {
                 {"lift_speed_mm_min", 60e3 * spec.lift_speed},
                 {"seed_mass_kg", seeds * s.seed.mass},
                 {"soil_mass_kg", spec.soil_mass}};
-    scenario::RecordingSet set;
-    set.name = "seedsim repose, " + s.seed_shape + " (simulated)";
-    set.seed = s.seed_shape;
-    set.seed_mass_g = 1e3 * s.seed.mass;
-    set.soil_moisture_percent = s.params.moisture_percent;
+    scenario::RecordingSet set =
+        s.recording_set("seedsim repose, " + s.seed_shape + " (simulated)");
     set.recordings.push_back(rec);
     set.write(out / "recording");
     std::printf("repose_angle_deg %.2f (image), %.2f (particles); %s\n", mi["mean"].get<double>(),

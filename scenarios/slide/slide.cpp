@@ -64,7 +64,8 @@ int main(int argc, char** argv) {
         opt.summary.empty() ? out / "slide_summary.json" : std::filesystem::path(opt.summary),
         summary);
     slide::write_travel_png(out / "slide_travel.png", spec, run, info);
-    slide::recording_set(spec, run, s.seed, s.seed_shape, s.params.moisture_percent)
+    slide::recording_set(spec, run,
+                         s.recording_set("seedsim slide, " + s.seed_shape + " (simulated)"))
         .write(out / "recording");
     for (const auto& t : run.trials())
       std::printf("trial at (%.1f, %.1f) mm, yaw %.0f deg: %s\n", 1e3 * t.spot.x, 1e3 * t.spot.y,

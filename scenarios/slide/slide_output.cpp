@@ -84,13 +84,7 @@ void write_travel_png(const std::filesystem::path& path, const SlideSpec& spec, 
 }
 
 scenario::RecordingSet recording_set(const SlideSpec& spec, const SlideRun& run,
-                                     const shapes::Clump& seed, const std::string& seed_shape,
-                                     double moisture_percent) {
-  scenario::RecordingSet set;
-  set.name = "seedsim slide, " + seed_shape + " (simulated)";
-  set.seed = seed_shape;
-  set.seed_mass_g = 1e3 * seed.mass;
-  set.soil_moisture_percent = moisture_percent;
+                                     scenario::RecordingSet set) {
   scenario::Recording r;
   r.kind = "slide";
   r.file = "slide.csv";

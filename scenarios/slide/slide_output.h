@@ -22,9 +22,9 @@ nlohmann::ordered_json summary_json(const SlideSpec& spec, const SlideRun& run,
                                     const SummaryInfo& info);
 void write_travel_png(const std::filesystem::path& path, const SlideSpec& spec, const SlideRun& run,
                       const SummaryInfo& info);
-/// Trials that did not slip have no row (a recording has no "no value"); a comment says so.
+/// `set` (Setup::recording_set) with the slide recording added. Trials that did not slip have
+/// no row (a recording has no "no value"); a comment says so.
 scenario::RecordingSet recording_set(const SlideSpec& spec, const SlideRun& run,
-                                     const shapes::Clump& seed, const std::string& seed_shape,
-                                     double moisture_percent);
+                                     scenario::RecordingSet set);
 
 }  // namespace seedsim::slide

@@ -26,4 +26,14 @@ inline toml::table parse_toml_file(const std::filesystem::path& file,
   }
 }
 
+/// `text` as a TOML basic string: in double quotes, with '"' and '\\' escaped.
+inline std::string toml_quoted(const std::string& text) {
+  std::string out = "\"";
+  for (char c : text) {
+    if (c == '"' || c == '\\') out += '\\';
+    out += c;
+  }
+  return out + "\"";
+}
+
 }  // namespace seedsim

@@ -374,14 +374,6 @@ double clean(double v) {
   return std::strtod(buf, nullptr);
 }
 
-std::string quoted(const std::string& s) {
-  std::string out = "\"";
-  for (char c : s) {
-    if (c == '"' || c == '\\') out += '\\';
-    out += c;
-  }
-  return out + "\"";
-}
 }  // namespace
 
 void write_recording_set(const std::filesystem::path& dir, const RecordingSet& set,
@@ -390,7 +382,8 @@ void write_recording_set(const std::filesystem::path& dir, const RecordingSet& s
   std::ostringstream t;
   std::istringstream cs(comment);
   for (std::string l; std::getline(cs, l);) t << "# " << l << "\n";
-  t << "[experiment]\nname = " << quoted(set.name) << "\nseed = " << quoted(set.seed) << "\n";
+  t << "[experiment]\nname = " << toml_quoted(set.name) << "\nseed = " << toml_quoted(set.seed)
+    << "\n";
   if (set.seed_mass_g > 0) t << "seed_mass_g = " << io::format_double(set.seed_mass_g) << "\n";
   if (set.soil_moisture_percent >= 0)
     t << "soil_moisture_percent = " << io::format_double(set.soil_moisture_percent) << "\n";
@@ -400,8 +393,8 @@ void write_recording_set(const std::filesystem::path& dir, const RecordingSet& s
     return s;
   };
   for (const Recording& r : set.recordings) {
-    t << "\n[[recording]]\nkind = " << quoted(to_string(r.kind)) << "\nfile = " << quoted(r.file)
-      << "\n";
+    t << "\n[[recording]]\nkind = " << toml_quoted(to_string(r.kind))
+      << "\nfile = " << toml_quoted(r.file) << "\n";
     const std::filesystem::path csv_path = dir / r.file;
     switch (r.kind) {
       case Kind::compression: {
