@@ -6,6 +6,7 @@ add_library(seedsim_io STATIC
   xdmf.cpp
   trajectory_writer.cpp
   trajectory_reader.cpp
+  contact_columns.cpp
   plot.cpp
   csv.cpp
 )

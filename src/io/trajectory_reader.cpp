@@ -5,6 +5,7 @@
 #include <stdexcept>
 
 #include "common/error.h"
+#include "io/contact_columns.h"
 #include "io/h5_column.h"
 #include "io/hdf5_util.h"
 
@@ -32,8 +33,8 @@ struct TrajectoryReader::Impl {
   std::int64_t frames = 0;
   h5::Column time, step, position, orientation, velocity, angular_velocity, sphere_position;
   bool contacts = false;
-  h5::Column contact_offset, body_i, child_i, body_j, child_j, point, normal_force,
-      tangential_force, overlap, branch;
+  h5::Column contact_offset;
+  h5::ContactColumns contact;
   std::vector<std::pair<std::string, h5::Column>> scalars;
 };
 
@@ -120,15 +121,7 @@ TrajectoryReader::TrajectoryReader(const std::filesystem::path& h5_path)
     d.contact_offset = h5::open_column(fg.get(), "/frames", "contact_offset", h5_path);
     h5::Handle cg = h5::group_handle(H5Gopen2(root, "contacts", H5P_DEFAULT), h5_path,
                                      "cannot open group /contacts");
-    d.body_i = h5::open_column(cg.get(), "/contacts", "body_i", h5_path);
-    d.child_i = h5::open_column(cg.get(), "/contacts", "child_i", h5_path);
-    d.body_j = h5::open_column(cg.get(), "/contacts", "body_j", h5_path);
-    d.child_j = h5::open_column(cg.get(), "/contacts", "child_j", h5_path);
-    d.point = h5::open_column(cg.get(), "/contacts", "point", h5_path);
-    d.normal_force = h5::open_column(cg.get(), "/contacts", "normal_force", h5_path);
-    d.tangential_force = h5::open_column(cg.get(), "/contacts", "tangential_force", h5_path);
-    d.overlap = h5::open_column(cg.get(), "/contacts", "overlap", h5_path);
-    d.branch = h5::open_column(cg.get(), "/contacts", "branch", h5_path);
+    d.contact.open(cg.get(), h5_path);
   }
   if (h5::link_exists(root, "parameters"))
     d.parameters = h5::group_handle(H5Gopen2(root, "parameters", H5P_DEFAULT), h5_path,
@@ -193,33 +186,7 @@ Frame TrajectoryReader::frame(std::int64_t index) const {
       h5::fail(p, "/frames/contact_offset is not increasing at frame " + std::to_string(index));
     const auto first = static_cast<hsize_t>(range[0]);
     const auto c = static_cast<std::size_t>(range[1] - range[0]);
-    std::vector<std::uint32_t> bi(c), ci(c), bj(c), cj(c);
-    std::vector<double> pt(3 * c), fn(3 * c), ft(3 * c), ov(c);
-    std::vector<int> br(c);
-    h5::read_rows(d.body_i, first, c, H5T_NATIVE_UINT32, bi.data(), p);
-    h5::read_rows(d.child_i, first, c, H5T_NATIVE_UINT32, ci.data(), p);
-    h5::read_rows(d.body_j, first, c, H5T_NATIVE_UINT32, bj.data(), p);
-    h5::read_rows(d.child_j, first, c, H5T_NATIVE_UINT32, cj.data(), p);
-    h5::read_rows(d.point, first, c, H5T_NATIVE_DOUBLE, pt.data(), p);
-    h5::read_rows(d.normal_force, first, c, H5T_NATIVE_DOUBLE, fn.data(), p);
-    h5::read_rows(d.tangential_force, first, c, H5T_NATIVE_DOUBLE, ft.data(), p);
-    h5::read_rows(d.overlap, first, c, H5T_NATIVE_DOUBLE, ov.data(), p);
-    h5::read_rows(d.branch, first, c, H5T_NATIVE_INT, br.data(), p);
-    out.contacts.resize(c);
-    for (std::size_t k = 0; k < c; ++k) {
-      ContactRecord& r = out.contacts[k];
-      r.body_i = bi[k];
-      r.child_i = ci[k];
-      r.body_j = bj[k];
-      r.child_j = cj[k];
-      for (std::size_t a = 0; a < 3; ++a) {
-        r.point[a] = pt[3 * k + a];
-        r.normal_force[a] = fn[3 * k + a];
-        r.tangential_force[a] = ft[3 * k + a];
-      }
-      r.overlap = ov[k];
-      r.branch = br[k];
-    }
+    out.contacts = d.contact.read(first, c, p);
   }
   return out;
 }

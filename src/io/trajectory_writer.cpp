@@ -9,6 +9,7 @@
 #include <system_error>
 
 #include "common/error.h"
+#include "io/contact_columns.h"
 #include "io/h5_column.h"
 #include "io/hdf5_util.h"
 #include "io/xdmf.h"
@@ -88,8 +89,8 @@ struct TrajectoryWriter::Impl {
   hsize_t contact_capacity = 0;  // allocated rows of every /contacts column
 
   h5::Column time, step, position, orientation, velocity, angular_velocity, sphere_position;
-  h5::Column contact_offset, body_i, child_i, body_j, child_j, point, normal_force,
-      tangential_force, overlap, branch;
+  h5::Column contact_offset;
+  h5::ContactColumns contact;
   std::vector<std::pair<std::string, h5::Column>> scalars;  // in creation order
   std::map<std::string, std::size_t> scalar_index;
 
@@ -123,8 +124,7 @@ std::vector<h5::Column*> TrajectoryWriter::Impl::frame_columns() {
 
 std::vector<h5::Column*> TrajectoryWriter::Impl::contact_columns() {
   if (!options.write_contacts) return {};
-  return {&body_i,       &child_i,          &body_j,  &child_j, &point,
-          &normal_force, &tangential_force, &overlap, &branch};
+  return contact.all();
 }
 
 void TrajectoryWriter::Impl::resize_all(hsize_t rows, bool force) {
@@ -208,22 +208,7 @@ void TrajectoryWriter::Impl::create(const BodyTable& bodies) {
     contacts_group =
         h5::group_handle(H5Gcreate2(root, "contacts", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
                          h5_path, "cannot create group /contacts");
-    const hid_t cg = contacts_group.get();
-    auto col = [&](const char* name, hid_t type, std::vector<hsize_t> inner, const char* unit) {
-      return h5::create_column(
-          cg, "/contacts", name,
-          {type, std::move(inner), kContactChunk, 0, nullptr, H5I_INVALID_HID, unit, true},
-          h5_path);
-    };
-    body_i = col("body_i", H5T_STD_U32LE, {}, "");
-    child_i = col("child_i", H5T_STD_U32LE, {}, "");
-    body_j = col("body_j", H5T_STD_U32LE, {}, "");
-    child_j = col("child_j", H5T_STD_U32LE, {}, "");
-    point = col("point", H5T_IEEE_F64LE, {3}, "m");
-    normal_force = col("normal_force", H5T_IEEE_F64LE, {3}, "N");
-    tangential_force = col("tangential_force", H5T_IEEE_F64LE, {3}, "N");
-    overlap = col("overlap", H5T_IEEE_F64LE, {}, "m");
-    branch = col("branch", H5T_STD_I32LE, {}, "");
+    contact.create(contacts_group.get(), kContactChunk, h5_path);
   }
 
   // The frame counter readers trust: contiguous, so its 8 bytes sit at a fixed address and
@@ -342,22 +327,13 @@ void TrajectoryWriter::Impl::reopen(const BodyTable& bodies) {
     h5::read_rows(contact_offset, 0, f + 1, H5T_NATIVE_INT64, offsets.data(), h5_path);
     contacts_group = h5::group_handle(H5Gopen2(root, "contacts", H5P_DEFAULT), h5_path,
                                       "cannot open group /contacts");
-    const hid_t cg = contacts_group.get();
-    body_i = h5::open_column(cg, "/contacts", "body_i", h5_path);
-    child_i = h5::open_column(cg, "/contacts", "child_i", h5_path);
-    body_j = h5::open_column(cg, "/contacts", "body_j", h5_path);
-    child_j = h5::open_column(cg, "/contacts", "child_j", h5_path);
-    point = h5::open_column(cg, "/contacts", "point", h5_path);
-    normal_force = h5::open_column(cg, "/contacts", "normal_force", h5_path);
-    tangential_force = h5::open_column(cg, "/contacts", "tangential_force", h5_path);
-    overlap = h5::open_column(cg, "/contacts", "overlap", h5_path);
-    branch = h5::open_column(cg, "/contacts", "branch", h5_path);
+    contact.open(contacts_group.get(), h5_path);
   }
 
   // Rows after the counter (a frame a killed writer did not finish, or preallocation) are
   // simply overwritten; the arrays keep their allocated extent as capacity.
   frame_capacity = time.rows;
-  if (file_contacts) contact_capacity = body_i.rows;
+  if (file_contacts) contact_capacity = contact.body_i.rows;
   resize_all(std::max<hsize_t>(frame_capacity, f), true);
   if (file_contacts)
     resize_contacts(std::max<hsize_t>(contact_capacity, static_cast<hsize_t>(offsets.back())),
@@ -608,33 +584,7 @@ void TrajectoryWriter::append_frame(const FrameView& frame) {
   std::int64_t next_offset = d.offsets.back();
   if (d.options.write_contacts) {
     const std::size_t c = frame.contacts.size();
-    std::vector<std::uint32_t> bi(c), ci(c), bj(c), cj(c);
-    std::vector<double> pt(3 * c), fn(3 * c), ft(3 * c), ov(c);
-    std::vector<int> br(c);
-    for (std::size_t k = 0; k < c; ++k) {
-      const ContactRecord& r = frame.contacts[k];
-      bi[k] = r.body_i;
-      ci[k] = r.child_i;
-      bj[k] = r.body_j;
-      cj[k] = r.child_j;
-      for (std::size_t a = 0; a < 3; ++a) {
-        pt[3 * k + a] = r.point[a];
-        fn[3 * k + a] = r.normal_force[a];
-        ft[3 * k + a] = r.tangential_force[a];
-      }
-      ov[k] = r.overlap;
-      br[k] = r.branch;
-    }
-    const auto first = static_cast<hsize_t>(d.offsets.back());
-    h5::write_rows(d.body_i, first, c, H5T_NATIVE_UINT32, bi.data(), p);
-    h5::write_rows(d.child_i, first, c, H5T_NATIVE_UINT32, ci.data(), p);
-    h5::write_rows(d.body_j, first, c, H5T_NATIVE_UINT32, bj.data(), p);
-    h5::write_rows(d.child_j, first, c, H5T_NATIVE_UINT32, cj.data(), p);
-    h5::write_rows(d.point, first, c, H5T_NATIVE_DOUBLE, pt.data(), p);
-    h5::write_rows(d.normal_force, first, c, H5T_NATIVE_DOUBLE, fn.data(), p);
-    h5::write_rows(d.tangential_force, first, c, H5T_NATIVE_DOUBLE, ft.data(), p);
-    h5::write_rows(d.overlap, first, c, H5T_NATIVE_DOUBLE, ov.data(), p);
-    h5::write_rows(d.branch, first, c, H5T_NATIVE_INT, br.data(), p);
+    d.contact.write(static_cast<hsize_t>(d.offsets.back()), frame.contacts, p);
     next_offset += static_cast<std::int64_t>(c);
     h5::write_rows(d.contact_offset, f + 1, 1, H5T_NATIVE_INT64, &next_offset, p);
   }
@@ -681,11 +631,10 @@ void TrajectoryWriter::close() {
   d.flush();
   d.write_xdmf();
   d.frame_counter.reset();
-  for (h5::Column* c :
-       {&d.time, &d.step, &d.position, &d.orientation, &d.velocity, &d.angular_velocity,
-        &d.sphere_position, &d.contact_offset, &d.body_i, &d.child_i, &d.body_j, &d.child_j,
-        &d.point, &d.normal_force, &d.tangential_force, &d.overlap, &d.branch})
+  for (h5::Column* c : {&d.time, &d.step, &d.position, &d.orientation, &d.velocity,
+                        &d.angular_velocity, &d.sphere_position, &d.contact_offset})
     c->dataset.reset();
+  for (h5::Column* c : d.contact.all()) c->dataset.reset();
   d.scalars.clear();
   d.scalars_group.reset();
   d.contacts_group.reset();
