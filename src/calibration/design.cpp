@@ -141,6 +141,23 @@ void Design::set_std_order(std::vector<std::size_t> std_order, std::optional<std
   seed_ = seed;
 }
 
+void Design::reorder_runs(const std::vector<std::size_t>& perm) {
+  Eigen::MatrixXd c(coded_.rows(), coded_.cols());
+  for (std::size_t i = 0; i < perm.size(); ++i) {
+    c.row(static_cast<Eigen::Index>(i)) = coded_.row(static_cast<Eigen::Index>(perm[i]));
+  }
+  coded_ = std::move(c);
+  types_ = permuted(types_, perm);
+  std_order_ = permuted(std_order_, perm);
+  for (Response& r : responses_) {
+    Eigen::VectorXd v(r.values.size());
+    for (std::size_t i = 0; i < perm.size(); ++i) {
+      v(static_cast<Eigen::Index>(i)) = r.values(static_cast<Eigen::Index>(perm[i]));
+    }
+    r.values = std::move(v);
+  }
+}
+
 void Design::randomise(std::uint64_t seed) {
   sort_standard_order();
   // Fisher-Yates with our own uniform draw: std::shuffle and std::uniform_int_distribution are
@@ -157,20 +174,7 @@ void Design::randomise(std::uint64_t seed) {
     while (r >= limit) r = rng();
     std::swap(perm[i - 1], perm[static_cast<std::size_t>(r % n)]);
   }
-  Eigen::MatrixXd c(coded_.rows(), coded_.cols());
-  for (std::size_t i = 0; i < perm.size(); ++i) {
-    c.row(static_cast<Eigen::Index>(i)) = coded_.row(static_cast<Eigen::Index>(perm[i]));
-  }
-  coded_ = std::move(c);
-  types_ = permuted(types_, perm);
-  std_order_ = permuted(std_order_, perm);
-  for (Response& r : responses_) {
-    Eigen::VectorXd v(r.values.size());
-    for (std::size_t i = 0; i < perm.size(); ++i) {
-      v(static_cast<Eigen::Index>(i)) = r.values(static_cast<Eigen::Index>(perm[i]));
-    }
-    r.values = std::move(v);
-  }
+  reorder_runs(perm);
   seed_ = seed;
 }
 
@@ -179,20 +183,7 @@ void Design::sort_standard_order() {
   std::iota(perm.begin(), perm.end(), std::size_t{0});
   std::stable_sort(perm.begin(), perm.end(),
                    [&](std::size_t a, std::size_t b) { return std_order_[a] < std_order_[b]; });
-  Eigen::MatrixXd c(coded_.rows(), coded_.cols());
-  for (std::size_t i = 0; i < perm.size(); ++i) {
-    c.row(static_cast<Eigen::Index>(i)) = coded_.row(static_cast<Eigen::Index>(perm[i]));
-  }
-  coded_ = std::move(c);
-  types_ = permuted(types_, perm);
-  std_order_ = permuted(std_order_, perm);
-  for (Response& r : responses_) {
-    Eigen::VectorXd v(r.values.size());
-    for (std::size_t i = 0; i < perm.size(); ++i) {
-      v(static_cast<Eigen::Index>(i)) = r.values(static_cast<Eigen::Index>(perm[i]));
-    }
-    r.values = std::move(v);
-  }
+  reorder_runs(perm);
   seed_.reset();
 }
 

@@ -102,6 +102,10 @@ class Design {
   void add_centre_points(std::size_t n);
 
  private:
+  /// Reorders the runs (rows, point types, standard order, responses): new run i is old run
+  /// perm[i].
+  void reorder_runs(const std::vector<std::size_t>& perm);
+
   std::string kind_;
   std::vector<Factor> factors_;
   Eigen::MatrixXd coded_;

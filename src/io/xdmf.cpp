@@ -123,27 +123,19 @@ struct Writer {
 
   void spheres() {
     const std::uint64_t m = layout.spheres;
-    line(2, "<Grid Name=\"spheres\" GridType=\"Collection\" CollectionType=\"Temporal\">");
-    for (std::size_t f = 0; f < layout.times.size(); ++f) {
-      line(3, "<Grid Name=\"spheres_" + std::to_string(f) + "\" GridType=\"Uniform\">");
-      line(4, "<Time Value=\"" + number(layout.times[f]) + "\"/>");
+    temporal("spheres", [&](std::size_t f) {
       polyvertex(4, m);
       line(4, "<Geometry GeometryType=\"XYZ\">");
       slab(5, "/frames/sphere_position", {layout.frame_extent, m, 3}, f, 1, "Float", 8, true);
       line(4, "</Geometry>");
       static_scalar(4, "radius", "/bodies/sphere_radius", m, "Float", 8);
       static_scalar(4, "body", "/bodies/sphere_body", m, "Int", 4);
-      line(3, "</Grid>");
-    }
-    line(2, "</Grid>");
+    });
   }
 
   void bodies() {
     const std::uint64_t n = layout.bodies;
-    line(2, "<Grid Name=\"bodies\" GridType=\"Collection\" CollectionType=\"Temporal\">");
-    for (std::size_t f = 0; f < layout.times.size(); ++f) {
-      line(3, "<Grid Name=\"bodies_" + std::to_string(f) + "\" GridType=\"Uniform\">");
-      line(4, "<Time Value=\"" + number(layout.times[f]) + "\"/>");
+    temporal("bodies", [&](std::size_t f) {
       polyvertex(4, n);
       line(4, "<Geometry GeometryType=\"XYZ\">");
       slab(5, "/frames/position", {layout.frame_extent, n, 3}, f, 1, "Float", 8, true);
@@ -155,35 +147,50 @@ struct Writer {
       static_scalar(4, "type", "/bodies/type", n, "Int", 4);
       static_scalar(4, "mass", "/bodies/mass", n, "Float", 8);
       static_scalar(4, "bounding_radius", "/bodies/bounding_radius", n, "Float", 8);
-      line(3, "</Grid>");
-    }
-    line(2, "</Grid>");
+    });
   }
 
   void contacts() {
     const std::uint64_t c_all = layout.contact_extent;
-    line(2, "<Grid Name=\"contacts\" GridType=\"Collection\" CollectionType=\"Temporal\">");
+    // XDMF has no empty grid that every reader accepts: frames without contacts are left out.
+    auto has_contacts = [&](std::size_t f) {
+      return layout.contact_offsets[f + 1] > layout.contact_offsets[f];
+    };
+    temporal(
+        "contacts",
+        [&](std::size_t f) {
+          const auto first = static_cast<std::uint64_t>(layout.contact_offsets[f]);
+          const auto count = static_cast<std::uint64_t>(layout.contact_offsets[f + 1]) - first;
+          polyvertex(4, count);
+          line(4, "<Geometry GeometryType=\"XYZ\">");
+          slab(5, "/contacts/point", {c_all, 3}, first, count, "Float", 8, false);
+          line(4, "</Geometry>");
+          for (const char* name : {"normal_force", "tangential_force"}) {
+            attribute_open(4, name, "Vector");
+            slab(5, std::string("/contacts/") + name, {c_all, 3}, first, count, "Float", 8, false);
+            line(4, "</Attribute>");
+          }
+          attribute_open(4, "overlap", "Scalar");
+          slab(5, "/contacts/overlap", {c_all}, first, count, "Float", 8, false);
+          line(4, "</Attribute>");
+          attribute_open(4, "branch", "Scalar");
+          slab(5, "/contacts/branch", {c_all}, first, count, "Int", 4, false);
+          line(4, "</Attribute>");
+        },
+        has_contacts);
+  }
+
+  /// A temporal collection `name` with one uniform grid per frame (named name_<frame>, with its
+  /// time); frame(f) writes the grid's content. Frames for which keep(f) is false are left out.
+  template <class Frame, class Keep = bool (*)(std::size_t)>
+  void temporal(
+      const std::string& name, Frame frame, Keep keep = [](std::size_t) { return true; }) {
+    line(2, "<Grid Name=\"" + name + "\" GridType=\"Collection\" CollectionType=\"Temporal\">");
     for (std::size_t f = 0; f < layout.times.size(); ++f) {
-      const auto first = static_cast<std::uint64_t>(layout.contact_offsets[f]);
-      const auto count = static_cast<std::uint64_t>(layout.contact_offsets[f + 1]) - first;
-      if (count == 0) continue;  // XDMF has no empty grid that every reader accepts
-      line(3, "<Grid Name=\"contacts_" + std::to_string(f) + "\" GridType=\"Uniform\">");
+      if (!keep(f)) continue;
+      line(3, "<Grid Name=\"" + name + "_" + std::to_string(f) + "\" GridType=\"Uniform\">");
       line(4, "<Time Value=\"" + number(layout.times[f]) + "\"/>");
-      polyvertex(4, count);
-      line(4, "<Geometry GeometryType=\"XYZ\">");
-      slab(5, "/contacts/point", {c_all, 3}, first, count, "Float", 8, false);
-      line(4, "</Geometry>");
-      for (const char* name : {"normal_force", "tangential_force"}) {
-        attribute_open(4, name, "Vector");
-        slab(5, std::string("/contacts/") + name, {c_all, 3}, first, count, "Float", 8, false);
-        line(4, "</Attribute>");
-      }
-      attribute_open(4, "overlap", "Scalar");
-      slab(5, "/contacts/overlap", {c_all}, first, count, "Float", 8, false);
-      line(4, "</Attribute>");
-      attribute_open(4, "branch", "Scalar");
-      slab(5, "/contacts/branch", {c_all}, first, count, "Int", 4, false);
-      line(4, "</Attribute>");
+      frame(f);
       line(3, "</Grid>");
     }
     line(2, "</Grid>");
