@@ -169,50 +169,25 @@ JobResult run_job_blocking(const Job& job) {
   return finish(job, status, now_s() - t0);
 }
 
+// The wire format of a job and its result between MPI ranks: one JSON object each, every field
+// required on reading.
+NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(Job, run, exe, args, run_dir, summary, keep_run_dir, threads)
+NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(JobResult, run, ok, error, summary_json, wall_time_s)
+
 std::string to_json(const Job& job) {
-  nlohmann::json j;
-  j["run"] = job.run;
-  j["exe"] = job.exe.string();
-  j["args"] = job.args;
-  j["run_dir"] = job.run_dir.string();
-  j["summary"] = job.summary.string();
-  j["keep_run_dir"] = job.keep_run_dir;
-  j["threads"] = job.threads;
-  return j.dump();
+  return nlohmann::json(job).dump();
 }
 
 Job job_from_json(const std::string& text) {
-  const auto j = nlohmann::json::parse(text);
-  Job job;
-  job.run = j.at("run").get<std::size_t>();
-  job.exe = j.at("exe").get<std::string>();
-  job.args = j.at("args").get<std::vector<std::string>>();
-  job.run_dir = j.at("run_dir").get<std::string>();
-  job.summary = j.at("summary").get<std::string>();
-  job.keep_run_dir = j.at("keep_run_dir").get<bool>();
-  job.threads = j.at("threads").get<int>();
-  return job;
+  return nlohmann::json::parse(text).get<Job>();
 }
 
 std::string to_json(const JobResult& r) {
-  nlohmann::json j;
-  j["run"] = r.run;
-  j["ok"] = r.ok;
-  j["error"] = r.error;
-  j["summary_json"] = r.summary_json;
-  j["wall_time_s"] = r.wall_time_s;
-  return j.dump();
+  return nlohmann::json(r).dump();
 }
 
 JobResult job_result_from_json(const std::string& text) {
-  const auto j = nlohmann::json::parse(text);
-  JobResult r;
-  r.run = j.at("run").get<std::size_t>();
-  r.ok = j.at("ok").get<bool>();
-  r.error = j.at("error").get<std::string>();
-  r.summary_json = j.at("summary_json").get<std::string>();
-  r.wall_time_s = j.at("wall_time_s").get<double>();
-  return r;
+  return nlohmann::json::parse(text).get<JobResult>();
 }
 
 }  // namespace seedsim::sweep
