@@ -1,16 +1,25 @@
-// The contact pipeline of ContactMode::dem, one step:
+// The contact pipeline of ContactMode::dem, one step, in one OpenMP team (World::advance):
+//   0. motion: each body's opening half-kick and drift (or its prescribed pose), its child
+//      spheres placed, its force set to gravity, and per thread the largest sphere
+//      displacement since the list was built. One barrier.
 //   1. candidates: child-sphere pairs and sphere-wall pairs within a margin, from Bullet
-//      (callbacks/bullet_glue.h), sorted by key. With a skin the list is kept until some
-//      sphere or moving wall has moved half the skin (the Verlet-list criterion: two spheres
-//      closing in can only meet after one of them moved skin/2); without one it is rebuilt
-//      every step with zero margin, which is the per-step Bullet path.
-//   2. narrowphase: the exact overlap of each candidate, in candidate order, so contacts come
-//      out sorted by key. Both paths run this same code, hence the same contacts and forces.
-//   3. merge: the sorted contacts of this step against the sorted contacts of the last one, in
-//      one linear pass: matched keys keep their history, new ones start virgin, the rest ended.
-//   4. laws: every contact evaluated independently (in parallel when threads > 1).
-//   5. accumulation of forces, torques and energy tallies in key order, on one thread, so the
-//      sums and therefore the results do not depend on the thread count.
+//      (callbacks/bullet_glue.h), sorted by key, on one thread. With a skin the list is kept
+//      until some sphere or moving wall has moved half the skin (the Verlet-list criterion:
+//      two spheres closing in can only meet after one of them moved skin/2); without one it is
+//      rebuilt every step with zero margin, which is the per-step Bullet path.
+//   2. narrowphase: the exact overlap of each candidate, in fixed blocks of kBlock candidates,
+//      so contacts come out sorted by key. Both paths run this same code, hence the same
+//      contacts and forces. One barrier, then the blocks' offsets on one thread, one barrier.
+//   3. merge and laws, per block: the block's contacts against the last step's contacts in the
+//      block's key range (one binary search, then a linear pass): matched keys keep their
+//      history, new ones start virgin, the rest ended and close their books; then every
+//      contact evaluated on its own. Energy tallies per block. One barrier.
+//   4. accumulation per body, each body's contributions in key order (where it is body b
+//      first, then its own run as body a), then its closing half-kick.
+// Every sum is taken in an order fixed by the keys and the block size, never by the thread
+// count, so the results are bit for bit the same with any number of threads. Barriers, not
+// the work, decide what a second thread can gain here: a team of passively waiting threads is
+// woken once per step and meets at four barriers (more only when the list is rebuilt).
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -24,7 +33,9 @@
 namespace seedsim {
 
 namespace {
-constexpr std::uint32_t kNewContact = 0xffffffffu;  ///< hist_src_: no history yet
+/// Candidates per block of the narrowphase and the laws: fixed, so that the contacts, their
+/// order and every per-block sum are the same whatever the thread count.
+constexpr std::size_t kBlock = 256;
 }  // namespace
 
 void World::report_pair_candidate(std::size_t sa, std::size_t sb) {
@@ -104,6 +115,32 @@ void World::rebuild_candidates() {
     }
     candidates_.push_back(c);
   }
+  // Each body's candidates as body a (one run: the list is sorted by key) and as body b, for
+  // the accumulation, which then needs no per-step sorting or counting of contacts.
+  const std::size_t nbody = x_.size(), ncand = candidates_.size();
+  cand_a_begin_.assign(nbody + 1, 0);
+  cand_b_begin_.assign(nbody + 1, 0);
+  for (const Candidate& c : candidates_) {
+    ++cand_a_begin_[c.key.body_a + 1];
+    if (!c.key.is_wall()) ++cand_b_begin_[c.key.body_b + 1];
+  }
+  for (std::size_t b = 0; b < nbody; ++b) {
+    cand_a_begin_[b + 1] += cand_a_begin_[b];
+    cand_b_begin_[b + 1] += cand_b_begin_[b];
+  }
+  cand_b_list_.resize(cand_b_begin_[nbody]);
+  {
+    std::vector<std::uint32_t> fill(cand_b_begin_.begin(), cand_b_begin_.end() - 1);
+    for (std::size_t ci = 0; ci < ncand; ++ci) {
+      const ContactKey& k = candidates_[ci].key;
+      if (!k.is_wall()) cand_b_list_[fill[k.body_b]++] = static_cast<std::uint32_t>(ci);
+    }
+  }
+  cand_first_.assign(ncand + 1, 0);
+  const std::size_t blocks = std::max<std::size_t>(1, (ncand + kBlock - 1) / kBlock);
+  block_raw_.resize(blocks);
+  block_offset_.resize(blocks + 1);
+  block_ended_.resize(blocks);
   build_sphere_pos_ = sphere_pos_;
   build_wall_pose_.resize(walls_.size());
   for (std::size_t w = 0; w < walls_.size(); ++w)
@@ -112,31 +149,16 @@ void World::rebuild_candidates() {
   ++rebuilds_;
 }
 
-bool World::candidates_stale() {
-  if (!candidates_valid_) return true;
+bool World::candidates_stale(int team_size) const {
   const double limit2 = 0.25 * skin_length_ * skin_length_;
   double worst = 0.0;
-  double lx = std::numeric_limits<double>::infinity(), ly = lx, lz = lx, hx = -lx, hy = -lx,
-         hz = -lx;
-  const std::ptrdiff_t m = static_cast<std::ptrdiff_t>(sphere_pos_.size());
-#ifdef SEEDSIM_OPENMP
-#pragma omp parallel for schedule(static) num_threads(threads_) if (threads_ > 1 && m > 4096) \
-    reduction(max                                                                             \
-              : worst, hx, hy, hz) reduction(min                                              \
-                                             : lx, ly, lz)
-#endif
-  for (std::ptrdiff_t i = 0; i < m; ++i) {
-    const std::size_t s = static_cast<std::size_t>(i);
-    const Vec3& p = sphere_pos_[s];
-    worst = std::max(worst, (p - build_sphere_pos_[s]).squaredNorm());
-    lx = std::min(lx, p.x());
-    ly = std::min(ly, p.y());
-    lz = std::min(lz, p.z());
-    hx = std::max(hx, p.x());
-    hy = std::max(hy, p.y());
-    hz = std::max(hz, p.z());
+  Vec3 lo = Vec3::Constant(std::numeric_limits<double>::infinity()), hi = -lo;
+  for (int t = 0; t < team_size; ++t) {  // max and min are exact: any order gives the same
+    const Extent& e = extents_[static_cast<std::size_t>(t)];
+    worst = std::max(worst, e.worst);
+    lo = lo.cwiseMin(e.lo);
+    hi = hi.cwiseMax(e.hi);
   }
-  const Vec3 lo(lx, ly, lz), hi(hx, hy, hz);
   if (worst > limit2) return true;
   // A moving wall: its points near the spheres moved at most |dx| + angle * (distance from
   // its origin to the far corner of the spheres' bounding box).
@@ -179,8 +201,9 @@ RawContact World::wall_contact(std::size_t s, std::size_t w, const SurfacePoint&
 }
 
 void World::narrowphase_range(std::size_t begin, std::size_t end, std::vector<RawContact>& out,
-                              std::vector<SurfacePoint>& mesh_points) const {
+                              std::vector<SurfacePoint>& mesh_points) {
   for (std::size_t ci = begin; ci < end; ++ci) {
+    cand_first_[ci] = static_cast<std::uint32_t>(out.size());  // within the block for now
     const Candidate& cd = candidates_[ci];
     if (!cd.key.is_wall()) {
       const std::size_t sa = cd.sphere_a, sb = cd.other;
@@ -227,112 +250,88 @@ void World::narrowphase_range(std::size_t begin, std::size_t end, std::vector<Ra
   }
 }
 
-void World::narrowphase() {
-  raw_.clear();
-  const std::size_t n = candidates_.size();
-  // Fixed blocks of candidates, independent of the thread count; each block's contacts are
-  // appended in block order, so the list is the same (and sorted) however many threads ran.
-  constexpr std::size_t kBlock = 256;
-  const std::size_t blocks = (n + kBlock - 1) / kBlock;
-  if (threads_ <= 1 || blocks <= 1) {
-    std::vector<SurfacePoint> mesh_points;
-    narrowphase_range(0, n, raw_, mesh_points);
-    return;
+law::ContactResult World::evaluate(const RawContact& c, law::ContactHistory& h) const {
+  const std::size_t a = c.key.body_a;
+  const bool wall = c.key.is_wall();
+  const std::size_t b = wall ? 0 : c.key.body_b;
+  const int type_b = wall ? walls_[c.key.wall()].type : type_[b];
+  const law::PairLaw& law = laws_[pair_index(type_[a], type_b)];
+  law::ContactGeometry g;
+  g.overlap = c.overlap;
+  g.normal = c.normal;
+  const Vec3 va = v_[a] + w_[a].cross(c.point - x_[a]);
+  g.velocity =
+      va - (wall ? point_velocity_b(c.key, c.point) : Vec3(v_[b] + w_[b].cross(c.point - x_[b])));
+  g.omega_i = w_[a];
+  g.arm_i = (c.point - x_[a]).norm();
+  g.mass_eff = c.mass_eff;
+  g.radius_eff = c.radius_eff;
+  g.rolling_inertia_i = is_free(a) ? inertia_[a].mean() + mass_[a] * g.arm_i * g.arm_i : 0.0;
+  if (!wall) {
+    g.omega_j = w_[b];
+    g.arm_j = (c.point - x_[b]).norm();
+    g.rolling_inertia_j = is_free(b) ? inertia_[b].mean() + mass_[b] * g.arm_j * g.arm_j : 0.0;
   }
-  block_raw_.resize(blocks);
-  const std::ptrdiff_t nb = static_cast<std::ptrdiff_t>(blocks);
-#ifdef SEEDSIM_OPENMP
-#pragma omp parallel for schedule(static) num_threads(threads_)
-#endif
-  for (std::ptrdiff_t bi = 0; bi < nb; ++bi) {
-    const std::size_t b = static_cast<std::size_t>(bi);
-    std::vector<SurfacePoint> mesh_points;
-    block_raw_[b].clear();
-    narrowphase_range(b * kBlock, std::min(n, (b + 1) * kBlock), block_raw_[b], mesh_points);
-  }
-  for (const std::vector<RawContact>& part : block_raw_)
-    raw_.insert(raw_.end(), part.begin(), part.end());
+  g.j_is_wall = wall;
+  g.dt = config_.dt;
+  return law::evaluate_contact(law, g, h);
 }
 
-void World::compute_forces() {
-  const std::ptrdiff_t nb = static_cast<std::ptrdiff_t>(x_.size());
-  for (std::ptrdiff_t i = 0; i < nb; ++i) {
-    const std::size_t b = static_cast<std::size_t>(i);
-    f_[b] = is_free(b) ? Vec3(mass_[b] * config_.gravity) : Vec3::Zero();
-    t_[b].setZero();
-  }
-  update_wall_frames();
-  if (candidates_stale()) rebuild_candidates();
-  narrowphase();
-
-  // 3. merge with the previous step's contacts (both sorted by key). Only the index of each
-  // contact's history in the last step's table is recorded here; the law loop reads it from
-  // there and writes the updated record into the new table, one pass over the histories.
-  const std::size_t nc = raw_.size();
-  next_hist_.resize(nc);
-  hist_src_.resize(nc);
-  ended_keys_.clear();
-  ended_hist_.clear();
-  {
-    std::size_t j = 0;
-    for (std::size_t i = 0; i < nc; ++i) {
-      while (j < active_keys_.size() && active_keys_[j] < raw_[i].key) {
-        ended_keys_.push_back(active_keys_[j]);
-        ended_hist_.push_back(active_hist_[j]);
-        ++j;
-      }
-      if (j < active_keys_.size() && active_keys_[j] == raw_[i].key) {
-        hist_src_[i] = static_cast<std::uint32_t>(j++);
-      } else {
-        hist_src_[i] = kNewContact;
-      }
-    }
-    for (; j < active_keys_.size(); ++j) {
-      ended_keys_.push_back(active_keys_[j]);
-      ended_hist_.push_back(active_hist_[j]);
-    }
-  }
-
-  // 4. the laws, each contact on its own
-  results_.resize(nc);
-  records_.resize(config_.record_contacts ? nc : 0);
-  const std::ptrdiff_t ncs = static_cast<std::ptrdiff_t>(nc);
-#ifdef SEEDSIM_OPENMP
-#pragma omp parallel for schedule(static) num_threads(threads_) if (threads_ > 1 && nc > 256)
-#endif
-  for (std::ptrdiff_t i = 0; i < ncs; ++i) {
-    const RawContact& c = raw_[static_cast<std::size_t>(i)];
-    const std::size_t a = c.key.body_a;
-    const bool wall = c.key.is_wall();
-    const std::size_t b = wall ? 0 : c.key.body_b;
-    const int type_b = wall ? walls_[c.key.wall()].type : type_[b];
-    const law::PairLaw& law = laws_[pair_index(type_[a], type_b)];
-    law::ContactGeometry g;
-    g.overlap = c.overlap;
-    g.normal = c.normal;
-    const Vec3 va = v_[a] + w_[a].cross(c.point - x_[a]);
-    g.velocity =
-        va - (wall ? point_velocity_b(c.key, c.point) : Vec3(v_[b] + w_[b].cross(c.point - x_[b])));
-    g.omega_i = w_[a];
-    g.arm_i = (c.point - x_[a]).norm();
-    g.mass_eff = c.mass_eff;
-    g.radius_eff = c.radius_eff;
-    g.rolling_inertia_i = is_free(a) ? inertia_[a].mean() + mass_[a] * g.arm_i * g.arm_i : 0.0;
-    if (!wall) {
-      g.omega_j = w_[b];
-      g.arm_j = (c.point - x_[b]).norm();
-      g.rolling_inertia_j = is_free(b) ? inertia_[b].mean() + mass_[b] * g.arm_j * g.arm_j : 0.0;
-    }
-    g.j_is_wall = wall;
-    g.dt = config_.dt;
-    const std::uint32_t src = hist_src_[static_cast<std::size_t>(i)];
-    law::ContactHistory h = src == kNewContact ? law::ContactHistory{} : active_hist_[src];
-    law::ContactResult& r = results_[static_cast<std::size_t>(i)];
-    r = law::evaluate_contact(law, g, h);
+void World::contact_block(std::size_t blk) {
+  std::vector<law::EnergyStep>& ended = block_ended_[blk];
+  ended.clear();
+  const std::size_t ncand = candidates_.size();
+  const std::size_t c0 = std::min(ncand, blk * kBlock), c1 = std::min(ncand, (blk + 1) * kBlock);
+  const std::uint32_t off = block_offset_[blk];
+  for (std::size_t ci = c0; ci < c1; ++ci) cand_first_[ci] += off;
+  // The block owns the keys from its first candidate's up to the next block's first candidate's
+  // (the first block from the lowest key, the last to the highest): every contact it found, and
+  // every contact of the last step in that range, which has ended unless it is found again.
+  const auto key_less = [](const ContactKey& x, const ContactKey& y) { return x < y; };
+  const std::size_t j0 =
+      blk == 0 ? 0
+               : static_cast<std::size_t>(std::lower_bound(active_keys_.begin(), active_keys_.end(),
+                                                           candidates_[c0].key, key_less) -
+                                          active_keys_.begin());
+  const std::size_t j1 =
+      c1 >= ncand
+          ? active_keys_.size()
+          : static_cast<std::size_t>(std::lower_bound(active_keys_.begin() + j0, active_keys_.end(),
+                                                      candidates_[c1].key, key_less) -
+                                     active_keys_.begin());
+  const auto finish = [&](std::size_t j) {
+    // A contact of the last step not in contact now has ended: close its books.
+    const ContactKey& key = active_keys_[j];
+    const law::ContactHistory& h = active_hist_[j];
+    const int tb = key.is_wall() ? walls_[key.wall()].type : type_[key.body_b];
+    // The step that ended it moved the bodies by their current (half-step) velocities.
+    law::ContactGeometry last;
+    const Vec3 va = v_[key.body_a] + w_[key.body_a].cross(h.last_point - x_[key.body_a]);
+    last.velocity = va - point_velocity_b(key, h.last_point);
+    last.omega_i = w_[key.body_a];
+    if (!key.is_wall()) last.omega_j = w_[key.body_b];
+    last.dt = config_.dt;
+    ended.push_back(law::finish_contact(laws_[pair_index(type_[key.body_a], tb)], h, &last));
+  };
+  const std::vector<RawContact>& raw = block_raw_[blk];
+  std::size_t j = j0;
+  for (std::size_t k = 0; k < raw.size(); ++k) {
+    const RawContact& c = raw[k];
+    const std::size_t i = off + k;
+    while (j < j1 && active_keys_[j] < c.key) finish(j++);
+    law::ContactHistory h;
+    if (j < j1 && active_keys_[j] == c.key) h = active_hist_[j++];
+    const law::ContactResult r = evaluate(c, h);
     h.last_point = c.point;
-    next_hist_[static_cast<std::size_t>(i)] = h;
+    next_hist_[i] = h;
+    next_keys_[i] = c.key;
+    ContactForce& out = forces_[i];
+    out.force = r.force;
+    out.point = c.point;
+    out.torque_i = r.torque_i;
+    out.torque_j = r.torque_j;
     if (config_.record_contacts) {
-      ContactRecord& rec = records_[static_cast<std::size_t>(i)];
+      ContactRecord& rec = records_[i];
       rec.key = c.key;
       rec.point = c.point;
       rec.normal = c.normal;
@@ -342,104 +341,184 @@ void World::compute_forces() {
       rec.branch = r.branch;
       rec.sliding = r.sliding;
     }
-  }
-
-  // 5. accumulation in key order. A body's contributions arrive in the order of the sorted
-  // contacts that involve it: first those where it is body b (their body a is lower, so they
-  // sort first), then those where it is body a (one contiguous run). Each body sums its own
-  // contributions in exactly that order, so the bodies can be summed in parallel and the sums
-  // are bit for bit those of one pass over the contacts on one thread.
-  const std::size_t nbody = x_.size();
-  as_a_begin_.assign(nbody + 1, 0);
-  as_b_begin_.assign(nbody + 1, 0);
-  for (std::size_t i = 0; i < nc; ++i) {
-    const ContactKey& k = raw_[i].key;
-    ++as_a_begin_[k.body_a + 1];
-    if (!k.is_wall()) ++as_b_begin_[k.body_b + 1];
-  }
-  for (std::size_t b = 0; b < nbody; ++b) {
-    as_a_begin_[b + 1] += as_a_begin_[b];
-    as_b_begin_[b + 1] += as_b_begin_[b];
-  }
-  as_b_list_.resize(as_b_begin_[nbody]);
-  as_b_fill_.assign(as_b_begin_.begin(), as_b_begin_.end() - 1);
-  for (std::size_t i = 0; i < nc; ++i) {
-    const ContactKey& k = raw_[i].key;
-    if (!k.is_wall()) as_b_list_[as_b_fill_[k.body_b]++] = static_cast<std::uint32_t>(i);
-  }
-  const std::ptrdiff_t nbs = static_cast<std::ptrdiff_t>(nbody);
-#ifdef SEEDSIM_OPENMP
-#pragma omp parallel for schedule(static) num_threads(threads_) if (threads_ > 1 && nbody > 2048)
-#endif
-  for (std::ptrdiff_t bi = 0; bi < nbs; ++bi) {
-    const std::size_t b = static_cast<std::size_t>(bi);
-    Vec3 f = f_[b], t = t_[b];
-    for (std::uint32_t k = as_b_begin_[b]; k < as_b_begin_[b + 1]; ++k) {
-      const std::size_t i = as_b_list_[k];
-      const law::ContactResult& r = results_[i];
-      f -= r.force;
-      t += (raw_[i].point - x_[b]).cross(-r.force) + r.torque_j;
-    }
-    for (std::uint32_t i = as_a_begin_[b]; i < as_a_begin_[b + 1]; ++i) {
-      const law::ContactResult& r = results_[i];
-      f += r.force;
-      t += (raw_[i].point - x_[b]).cross(r.force) + r.torque_i;
-    }
-    f_[b] = f;
-    t_[b] = t;
-  }
-  double stored_n = 0.0, stored_t = 0.0, stored_r = 0.0;
-  for (std::size_t i = 0; i < nc; ++i) {
-    const RawContact& c = raw_[i];
-    const law::ContactResult& r = results_[i];
-    const std::size_t a = c.key.body_a;
-    const bool wall = c.key.is_wall();
-    tally_.normal_damping += r.energy.normal_damping;
-    tally_.tangential_damping += r.energy.tangential_damping;
-    tally_.sliding += r.energy.sliding;
-    tally_.rolling += r.energy.rolling;
-    tally_.hysteresis += r.energy.hysteresis;
-    tally_.numerical += r.energy.numerical;
-    stored_n += r.stored_normal;
-    stored_t += r.stored_tangential;
-    stored_r += r.stored_rolling;
+    ContactEnergy& e = energies_[i];
+    e.step = r.energy;
+    e.stored_normal = r.stored_normal;
+    e.stored_tangential = r.stored_tangential;
+    e.stored_rolling = r.stored_rolling;
     // Work by walls and prescribed bodies: the power they deliver is (force on the other
     // body) . (their material velocity at the contact); here with half-step velocities.
-    const bool b_infinite = wall || !is_free(c.key.body_b);
-    if (b_infinite) {
-      tally_.boundary_work += r.force.dot(point_velocity_b(c.key, c.point)) * config_.dt;
+    const std::size_t a = c.key.body_a;
+    e.boundary_work = 0.0;
+    if (c.key.is_wall() || !is_free(c.key.body_b)) {
+      e.boundary_work += r.force.dot(point_velocity_b(c.key, c.point)) * config_.dt;
     }
     if (!is_free(a)) {
       const Vec3 va = v_[a] + w_[a].cross(c.point - x_[a]);
-      tally_.boundary_work -= r.force.dot(va) * config_.dt;
+      e.boundary_work -= r.force.dot(va) * config_.dt;
+    }
+  }
+  while (j < j1) finish(j++);
+}
+
+void World::advance(bool integrate) {
+  const double h = config_.dt;
+  const std::size_t nbody = x_.size();
+  // A team for a world big enough to share; the results are the same either way.
+  const bool team = threads_ > 1 && nbody >= 128;
+  const int team_max = team ? threads_ : 1;
+  update_wall_frames();
+  extents_.resize(static_cast<std::size_t>(team_max));
+  const double t_mid = std::max(0.0, time_ - 0.5 * h);
+  const bool list_valid = candidates_valid_;
+  std::size_t nc = 0;
+  const std::ptrdiff_t nbs = static_cast<std::ptrdiff_t>(nbody);
+#ifdef SEEDSIM_OPENMP
+#pragma omp parallel num_threads(team_max) if (team)
+#endif
+  {
+#ifdef SEEDSIM_OPENMP
+    const int tid = omp_get_thread_num();
+    const int team_size = omp_get_num_threads();
+#else
+    const int tid = 0;
+    const int team_size = 1;
+#endif
+    // 0. motion, sphere placement, forces reset; this thread's displacement and extent.
+    Extent ext;
+    ext.lo = Vec3::Constant(std::numeric_limits<double>::infinity());
+    ext.hi = -ext.lo;
+#ifdef SEEDSIM_OPENMP
+#pragma omp for schedule(static) nowait
+#endif
+    for (std::ptrdiff_t bi = 0; bi < nbs; ++bi) {
+      const std::size_t b = static_cast<std::size_t>(bi);
+      move_body(b, h, integrate, t_mid);
+      place_spheres(b);
+      f_[b] = is_free(b) ? Vec3(mass_[b] * config_.gravity) : Vec3::Zero();
+      t_[b].setZero();
+      for (std::size_t s = sphere_begin_[b]; s < sphere_begin_[b + 1]; ++s) {
+        const Vec3& p = sphere_pos_[s];
+        if (list_valid) ext.worst = std::max(ext.worst, (p - build_sphere_pos_[s]).squaredNorm());
+        ext.lo = ext.lo.cwiseMin(p);
+        ext.hi = ext.hi.cwiseMax(p);
+      }
+    }
+    extents_[static_cast<std::size_t>(tid)] = ext;
+#ifdef SEEDSIM_OPENMP
+#pragma omp barrier
+#endif
+    // 1. Every thread reaches the same verdict from the same extents.
+    if (!list_valid || candidates_stale(team_size)) {
+#ifdef SEEDSIM_OPENMP
+#pragma omp single
+#endif
+      rebuild_candidates();
+    }
+    // 2. narrowphase, fixed blocks of candidates
+    const std::ptrdiff_t nblk = static_cast<std::ptrdiff_t>(block_raw_.size());
+    std::vector<SurfacePoint> mesh_points;
+#ifdef SEEDSIM_OPENMP
+#pragma omp for schedule(dynamic, 2)
+#endif
+    for (std::ptrdiff_t bk = 0; bk < nblk; ++bk) {
+      const std::size_t blk = static_cast<std::size_t>(bk);
+      const std::size_t ncand = candidates_.size();
+      block_raw_[blk].clear();
+      narrowphase_range(std::min(ncand, blk * kBlock), std::min(ncand, (blk + 1) * kBlock),
+                        block_raw_[blk], mesh_points);
+    }
+#ifdef SEEDSIM_OPENMP
+#pragma omp single
+#endif
+    {
+      block_offset_[0] = 0;
+      for (std::size_t blk = 0; blk < block_raw_.size(); ++blk)
+        block_offset_[blk + 1] =
+            block_offset_[blk] + static_cast<std::uint32_t>(block_raw_[blk].size());
+      nc = block_offset_[block_raw_.size()];
+      cand_first_[candidates_.size()] = static_cast<std::uint32_t>(nc);
+      next_hist_.resize(nc);
+      next_keys_.resize(nc);
+      forces_.resize(nc);
+      energies_.resize(nc);
+      records_.resize(config_.record_contacts ? nc : 0);
+    }
+    // 3. merge and laws per block
+#ifdef SEEDSIM_OPENMP
+#pragma omp for schedule(dynamic, 2)
+#endif
+    for (std::ptrdiff_t bk = 0; bk < nblk; ++bk) {
+      const std::size_t blk = static_cast<std::size_t>(bk);
+      contact_block(blk);
+    }
+    // 4. the tallies in block order (one thread), and each body's forces in key order
+#ifdef SEEDSIM_OPENMP
+#pragma omp single nowait
+#endif
+    {
+      double stored_n = 0.0, stored_t = 0.0, stored_r = 0.0;
+      for (std::size_t i = 0; i < nc; ++i) {
+        const ContactEnergy& e = energies_[i];
+        tally_.normal_damping += e.step.normal_damping;
+        tally_.tangential_damping += e.step.tangential_damping;
+        tally_.sliding += e.step.sliding;
+        tally_.rolling += e.step.rolling;
+        tally_.hysteresis += e.step.hysteresis;
+        tally_.numerical += e.step.numerical;
+        stored_n += e.stored_normal;
+        stored_t += e.stored_tangential;
+        stored_r += e.stored_rolling;
+        if (e.boundary_work != 0.0) tally_.boundary_work += e.boundary_work;
+      }
+      tally_.stored_normal = stored_n;
+      tally_.stored_tangential = stored_t;
+      tally_.stored_rolling = stored_r;
+      for (const std::vector<law::EnergyStep>& ended : block_ended_) {
+        for (const law::EnergyStep& e : ended) {
+          tally_.hysteresis += e.hysteresis;
+          tally_.sliding += e.sliding;
+          tally_.rolling += e.rolling;
+          tally_.numerical += e.numerical;
+        }
+      }
+    }
+#ifdef SEEDSIM_OPENMP
+#pragma omp for schedule(dynamic, 512) nowait
+#endif
+    for (std::ptrdiff_t bi = 0; bi < nbs; ++bi) {
+      const std::size_t b = static_cast<std::size_t>(bi);
+      // A body's contributions arrive in the order of the sorted contacts that involve it:
+      // first those where it is body b (their body a is lower, so they sort first), then its
+      // own run as body a; the same order as one pass over the contacts would take.
+      Vec3 f = f_[b], t = t_[b];
+      for (std::uint32_t k = cand_b_begin_[b]; k < cand_b_begin_[b + 1]; ++k) {
+        const std::uint32_t ci = cand_b_list_[k];
+        const std::uint32_t i = cand_first_[ci];
+        if (cand_first_[ci + 1] == i) continue;  // not in contact
+        const ContactForce& r = forces_[i];
+        f -= r.force;
+        t += (r.point - x_[b]).cross(-r.force) + r.torque_j;
+      }
+      const std::uint32_t i0 = cand_first_[cand_a_begin_[b]],
+                          i1 = cand_first_[cand_a_begin_[b + 1]];
+      for (std::uint32_t i = i0; i < i1; ++i) {
+        const ContactForce& r = forces_[i];
+        f += r.force;
+        t += (r.point - x_[b]).cross(r.force) + r.torque_i;
+      }
+      f_[b] = f;
+      t_[b] = t;
+      if (integrate && is_free(b)) {  // the closing half-kick
+        v_[b] += (0.5 * h / mass_[b]) * f;
+        L_[b] += 0.5 * h * t;
+        w_[b] =
+            isotropic_[b] ? Vec3(L_[b] / inertia_[b].x()) : omega_from_momentum(b, q_[b], L_[b]);
+      }
     }
   }
   contact_count_ = nc;
-  tally_.stored_normal = stored_n;
-  tally_.stored_tangential = stored_t;
-  tally_.stored_rolling = stored_r;
-
-  // Contacts of the last step not in contact now have ended: close their books (key order).
-  for (std::size_t k = 0; k < ended_keys_.size(); ++k) {
-    const ContactKey& key = ended_keys_[k];
-    const law::ContactHistory& h = ended_hist_[k];
-    const int tb = key.is_wall() ? walls_[key.wall()].type : type_[key.body_b];
-    // The step that ended it moved the bodies by their current (half-step) velocities.
-    law::ContactGeometry last;
-    const Vec3 va = v_[key.body_a] + w_[key.body_a].cross(h.last_point - x_[key.body_a]);
-    last.velocity = va - point_velocity_b(key, h.last_point);
-    last.omega_i = w_[key.body_a];
-    if (!key.is_wall()) last.omega_j = w_[key.body_b];
-    last.dt = config_.dt;
-    const law::EnergyStep e =
-        law::finish_contact(laws_[pair_index(type_[key.body_a], tb)], h, &last);
-    tally_.hysteresis += e.hysteresis;
-    tally_.sliding += e.sliding;
-    tally_.rolling += e.rolling;
-    tally_.numerical += e.numerical;
-  }
-  active_keys_.resize(nc);
-  for (std::size_t i = 0; i < nc; ++i) active_keys_[i] = raw_[i].key;
+  active_keys_.swap(next_keys_);
   active_hist_.swap(next_hist_);
 }
 

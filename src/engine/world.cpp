@@ -192,7 +192,7 @@ void World::initialize() {
 #endif
   bullet_ = std::make_unique<BulletBackend>(*this);
   initialized_ = true;
-  if (config_.mode == ContactMode::dem) compute_forces();
+  if (config_.mode == ContactMode::dem) advance(false);
   stability_ = std::make_unique<StabilityMonitor>(config_.stability);
   stability_->check(*this);  // takes the references; warns of bodies placed overlapping
 }
@@ -255,16 +255,17 @@ void World::update_spheres() {
 #ifdef SEEDSIM_OPENMP
 #pragma omp parallel for schedule(static) num_threads(threads_) if (threads_ > 1 && n > 2048)
 #endif
-  for (std::ptrdiff_t i = 0; i < n; ++i) {
-    const std::size_t b = static_cast<std::size_t>(i);
-    if (point_body_[b]) {  // one sphere at the centre of mass: no rotation needed
-      sphere_pos_[sphere_begin_[b]] = x_[b];
-      continue;
-    }
-    const Eigen::Matrix3d r = q_[b].toRotationMatrix();
-    for (std::size_t s = sphere_begin_[b]; s < sphere_begin_[b + 1]; ++s) {
-      sphere_pos_[s] = x_[b] + r * sphere_offset_[s];
-    }
+  for (std::ptrdiff_t i = 0; i < n; ++i) place_spheres(static_cast<std::size_t>(i));
+}
+
+void World::place_spheres(std::size_t b) {
+  if (point_body_[b]) {  // one sphere at the centre of mass: no rotation needed
+    sphere_pos_[sphere_begin_[b]] = x_[b];
+    return;
+  }
+  const Eigen::Matrix3d r = q_[b].toRotationMatrix();
+  for (std::size_t s = sphere_begin_[b]; s < sphere_begin_[b + 1]; ++s) {
+    sphere_pos_[s] = x_[b] + r * sphere_offset_[s];
   }
 }
 
@@ -302,6 +303,39 @@ Quat rotate_small(const Quat& q, const Vec3& w, double t) {
 }
 }  // namespace
 
+void World::move_body(std::size_t b, double h, bool integrate, double t_mid) {
+  if (motion_[b] == BodyMotion::fixed) {
+    v_[b].setZero();
+    w_[b].setZero();
+    return;
+  }
+  if (motion_[b] == BodyMotion::prescribed) {  // at the new time, as update_kinematics()
+    const Pose p = prescribed_[b].pose_at(initial_pose_[b], time_);
+    x_[b] = p.position;
+    q_[b] = p.orientation;
+    v_[b] = prescribed_[b].point_velocity(p, x_[b], t_mid);
+    w_[b] = prescribed_[b].angular_velocity(t_mid);
+    return;
+  }
+  if (!integrate) return;
+  // The opening half-kick and the drift.
+  v_[b] += (0.5 * h / mass_[b]) * f_[b];
+  L_[b] += 0.5 * h * t_[b];
+  x_[b] += h * v_[b];
+  if (isotropic_[b]) {
+    // omega = L / I does not depend on the orientation: one exact turn.
+    w_[b] = L_[b] / inertia_[b].x();
+    q_[b] = point_body_[b] ? rotate_small(q_[b], w_[b], h) : rotate_by(q_[b], w_[b], h);
+    return;
+  }
+  // Midpoint rotation: omega at the half-turned orientation, then the full turn.
+  const Vec3 w1 = omega_from_momentum(b, q_[b], L_[b]);
+  const Quat q_half = rotate_by(q_[b], w1, 0.5 * h);
+  const Vec3 w2 = omega_from_momentum(b, q_half, L_[b]);
+  q_[b] = rotate_by(q_[b], w2, h);
+  w_[b] = omega_from_momentum(b, q_[b], L_[b]);
+}
+
 void World::step() {
   if (!initialized_) initialize();
   const double h = config_.dt;
@@ -314,44 +348,9 @@ void World::step() {
     stability_->after_step(*this);
     return;
   }
-  const std::ptrdiff_t n = static_cast<std::ptrdiff_t>(x_.size());
-#ifdef SEEDSIM_OPENMP
-#pragma omp parallel for schedule(static) num_threads(threads_) if (threads_ > 1 && n > 2048)
-#endif
-  for (std::ptrdiff_t i = 0; i < n; ++i) {
-    const std::size_t b = static_cast<std::size_t>(i);
-    if (!is_free(b)) continue;
-    v_[b] += (0.5 * h / mass_[b]) * f_[b];
-    L_[b] += 0.5 * h * t_[b];
-    x_[b] += h * v_[b];
-    if (isotropic_[b]) {
-      // omega = L / I does not depend on the orientation: one exact turn.
-      w_[b] = L_[b] / inertia_[b].x();
-      q_[b] = point_body_[b] ? rotate_small(q_[b], w_[b], h) : rotate_by(q_[b], w_[b], h);
-      continue;
-    }
-    // Midpoint rotation: omega at the half-turned orientation, then the full turn.
-    const Vec3 w1 = omega_from_momentum(b, q_[b], L_[b]);
-    const Quat q_half = rotate_by(q_[b], w1, 0.5 * h);
-    const Vec3 w2 = omega_from_momentum(b, q_half, L_[b]);
-    q_[b] = rotate_by(q_[b], w2, h);
-    w_[b] = omega_from_momentum(b, q_[b], L_[b]);
-  }
   time_ += h;
   ++step_;
-  update_kinematics();
-  update_spheres();
-  compute_forces();
-#ifdef SEEDSIM_OPENMP
-#pragma omp parallel for schedule(static) num_threads(threads_) if (threads_ > 1 && n > 2048)
-#endif
-  for (std::ptrdiff_t i = 0; i < n; ++i) {
-    const std::size_t b = static_cast<std::size_t>(i);
-    if (!is_free(b)) continue;
-    v_[b] += (0.5 * h / mass_[b]) * f_[b];
-    L_[b] += 0.5 * h * t_[b];
-    w_[b] = isotropic_[b] ? Vec3(L_[b] / inertia_[b].x()) : omega_from_momentum(b, q_[b], L_[b]);
-  }
+  advance(true);
   stability_->after_step(*this);
 }
 

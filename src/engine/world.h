@@ -240,7 +240,9 @@ class World {
   }
   void update_spheres();
   void update_kinematics();
-  void compute_forces();
+  /// One pass of the contact pipeline (contacts.cpp), in one OpenMP team: with `integrate` the
+  /// opening half-kick and drift before it and the closing half-kick after it.
+  void advance(bool integrate);
   void choose_time_step();
   Vec3 omega_from_momentum(std::size_t b, const Quat& q, const Vec3& L) const;
   bool is_free(std::size_t b) const { return motion_[b] == BodyMotion::free; }
@@ -295,11 +297,32 @@ class World {
     Vec3 position{0, 0, 0};
     Eigen::Matrix3d rotation = Eigen::Matrix3d::Identity();  ///< local -> world
   };
+  /// Per thread of the team: the largest squared sphere displacement since the list was
+  /// built and the spheres' bounding box (one cache line each: no false sharing).
+  struct alignas(64) Extent {
+    double worst = 0.0;
+    Vec3 lo{0, 0, 0}, hi{0, 0, 0};
+  };
+  /// A contact's energy of this step, kept so that the tallies are summed on one thread in key
+  /// order (contacts, then the ended ones): the same sums however the work was split, and
+  /// however the neighbour list was cut into blocks (a resumed run rebuilds it elsewhere).
+  struct ContactEnergy {
+    law::EnergyStep step;
+    double stored_normal = 0.0, stored_tangential = 0.0, stored_rolling = 0.0;
+    double boundary_work = 0.0;  ///< (unit: J)
+  };
+  /// What the accumulation needs of a contact (unit: N, m, N m).
+  struct ContactForce {
+    Vec3 force{0, 0, 0}, point{0, 0, 0}, torque_i{0, 0, 0}, torque_j{0, 0, 0};
+  };
+  void move_body(std::size_t b, double h, bool integrate, double t_mid);
+  void place_spheres(std::size_t b);
   void rebuild_candidates();
-  bool candidates_stale();
-  void narrowphase();
+  bool candidates_stale(int team_size) const;
   void narrowphase_range(std::size_t begin, std::size_t end, std::vector<RawContact>& out,
-                         std::vector<SurfacePoint>& mesh_points) const;
+                         std::vector<SurfacePoint>& mesh_points);
+  void contact_block(std::size_t block);
+  law::ContactResult evaluate(const RawContact& c, law::ContactHistory& h) const;
   void update_wall_frames();
   RawContact wall_contact(std::size_t s, std::size_t w, const SurfacePoint& sp,
                           std::uint32_t slot) const;
@@ -307,6 +330,12 @@ class World {
   std::vector<CandidateReport> reports_;
   std::vector<Candidate> candidates_;
   std::vector<int> candidate_tris_;
+  // Per list: each body's run of candidates as body a, and its candidates as body b (CSR,
+  // candidate order, i.e. key order).
+  std::vector<std::uint32_t> cand_a_begin_, cand_b_begin_, cand_b_list_;
+  // Per step: index of the first contact of each candidate (candidates_.size() + 1 entries;
+  // a candidate's contacts are [cand_first_[c], cand_first_[c + 1])).
+  std::vector<std::uint32_t> cand_first_;
   std::vector<Vec3> build_sphere_pos_;
   std::vector<Pose> build_wall_pose_;
   std::vector<WallFrame> wall_frames_;
@@ -315,19 +344,20 @@ class World {
   int threads_ = 1;
   bool candidates_valid_ = false;
   std::int64_t rebuilds_ = 0;
-  // Contacts in contact, sorted by key, with their history (no hashing per step: the new
-  // step's sorted contacts are merged with the previous step's in one linear pass).
-  std::vector<ContactKey> active_keys_;
+  // Contacts in contact, sorted by key, with their history (no hashing per step: each block
+  // of candidates merges its sorted contacts with the last step's in its key range).
+  std::vector<ContactKey> active_keys_, next_keys_;
   std::vector<law::ContactHistory> active_hist_;
   std::vector<law::ContactHistory> next_hist_;
-  std::vector<std::uint32_t> hist_src_;  ///< per contact: its index in active_hist_, or new
-  // Per body, this step: its run of contacts as body a, and its contacts as body b (CSR).
-  std::vector<std::uint32_t> as_a_begin_, as_b_begin_, as_b_list_, as_b_fill_;
-  std::vector<ContactKey> ended_keys_;
-  std::vector<law::ContactHistory> ended_hist_;
-  std::vector<RawContact> raw_;
+  // Fixed blocks of kBlock candidates (independent of the thread count): their contacts, the
+  // index of their first contact in this step's list, and the books of the contacts that
+  // ended in their key range.
   std::vector<std::vector<RawContact>> block_raw_;
-  std::vector<law::ContactResult> results_;
+  std::vector<std::uint32_t> block_offset_;
+  std::vector<std::vector<law::EnergyStep>> block_ended_;  ///< contacts ended, key order
+  std::vector<ContactEnergy> energies_;
+  std::vector<Extent> extents_;
+  std::vector<ContactForce> forces_;
   std::vector<ContactRecord> records_;
   std::size_t contact_count_ = 0;
   EnergyTally tally_;
