@@ -117,6 +117,39 @@ struct Round {
   std::string accepted;  ///< empty: nothing accepted this round
 };
 
+/// The fit of one parameter set, computed from full-scenario simulations, per recording kind.
+struct FullKindFit {
+  Kind kind = Kind::compression;
+  int n_fit = 0, n_holdout = 0;           ///< features compared (finite on both sides)
+  double chi2_fit = 0, chi2_holdout = 0;  ///< full scenario against the recordings
+  double chi2_reduced_fit = 0, chi2_reduced_holdout = 0;  ///< reduced model, same features
+  /// Full scenario against the reduced model at the same parameters, in the fitted features'
+  /// sigmas: how unfaithful the reduced model is for this kind (0: identical).
+  double chi2_full_vs_reduced = 0;
+  int n_missing = 0;  ///< features the full simulation did not produce (NaN)
+};
+
+struct FullSide {
+  std::vector<std::string> overrides;  ///< the scenarios' --set for this parameter set
+  std::vector<double> sim;             ///< full-scenario features, one per feature
+  std::vector<FullKindFit> kinds;
+  double chi2_fit = 0, chi2_holdout = 0;
+  int n_fit = 0, n_holdout = 0;
+};
+
+/// The full-scenario confirmation (diagnose --full): the baseline fit and the final parameter
+/// set run through the full scenarios at the recordings' conditions.
+struct FullCheck {
+  bool done = false;
+  std::string preset, params;
+  FullSide baseline, final_side;
+  bool fit_improved = false, holdout_improved = false;
+  std::string sentence;            ///< the verdict's qualification, printed after it
+  std::vector<std::string> notes;  ///< parameters without counterpart, missing features
+  int runs = 0;
+  double seconds = 0;
+};
+
 struct Diagnosis {
   FeatureSet features;
   Model initial;
@@ -126,6 +159,7 @@ struct Diagnosis {
   std::vector<std::string> accepted;
   std::vector<std::string> concealment;  ///< sentences: where a mechanism hides, what reveals it
   std::string verdict;
+  FullCheck full;  ///< filled by check_with_full_scenarios (full_scenario.h)
   DiagnoseOptions options;
   double seconds = 0;
 };

@@ -7,6 +7,7 @@
 
 #include "common/error.h"
 #include "diagnosis/diagnose.h"
+#include "diagnosis/full_scenario.h"
 #include "diagnosis/report.h"
 
 int main(int argc, char** argv) {
@@ -33,8 +34,22 @@ int main(int argc, char** argv) {
   app.add_option("--starts", opt.starts, "optimiser starts per fit")->capture_default_str();
   app.add_option("--seed", opt.seed, "seed of the optimiser starts and the bootstrap")
       ->capture_default_str();
-  bool quiet = false;
+  bool quiet = false, full = false;
   app.add_flag("--quiet", quiet, "no progress lines");
+  diag::ScenarioRunner runner;
+  std::string bin = diag::default_scenario_bin().string(), work, cache;
+  app.add_flag("--full", full,
+               "confirm with the full scenarios: run compression, drop and slide at the "
+               "recordings' conditions with the baseline fit and the final parameters and report "
+               "the fit of the same features per kind (needs the scenario executables)");
+  app.add_option("--scenarios", bin, "--full: folder of the scenario executables")
+      ->capture_default_str();
+  app.add_option("--preset", runner.preset, "--full: scenario preset")->capture_default_str();
+  app.add_option("--params", runner.params, "--full: scenario parameter set")
+      ->capture_default_str();
+  app.add_option("--jobs", runner.jobs, "--full: scenario runs at a time")->capture_default_str();
+  app.add_option("--work", work, "--full: folder of the scenario runs (default <out>/full)");
+  app.add_option("--cache-dir", cache, "--full: soil bed cache (default: the scenarios')");
   CLI11_PARSE(app, argc, argv);
   try {
     std::filesystem::path rec_dir(recordings);
@@ -57,10 +72,19 @@ int main(int argc, char** argv) {
     if (!quiet)
       std::fprintf(stderr, "read %zu recordings: %zu conditions, %zu features\n",
                    set.recordings.size(), fs.conditions.size(), fs.features.size());
-    const diag::Diagnosis d = diag::diagnose(std::move(fs), model, opt);
+    diag::Diagnosis d = diag::diagnose(std::move(fs), model, opt);
+    if (full) {
+      runner.bin_dir = bin;
+      runner.cache_dir = cache;
+      runner.work =
+          work.empty() ? std::filesystem::path(out) / "full" : std::filesystem::path(work);
+      runner.progress = opt.progress;
+      diag::check_with_full_scenarios(d, runner);
+    }
     diag::write_report(d, out);
     std::cout << d.verdict << "\n";
     for (const std::string& s : d.concealment) std::cout << "  " << s << "\n";
+    if (d.full.done) std::cout << "  " << d.full.sentence << "\n";
     std::cout << "report: " << (std::filesystem::path(out) / "diagnosis.md").string() << "\n";
     return 0;
   } catch (const InputError& e) {

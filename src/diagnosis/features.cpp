@@ -6,6 +6,7 @@
 #include <map>
 #include <numeric>
 #include <sstream>
+#include <stdexcept>
 
 #include "common/error.h"
 #include "io/csv.h"
@@ -548,6 +549,44 @@ std::vector<double> FeatureSet::simulate(const ModelParams& p) const {
       for (int k = 0; k < c.n_apex; ++k)
         o[2 + k] = k < static_cast<int>(seen.size()) ? seen[static_cast<std::size_t>(k)] : 0.0;
       o[2 + c.n_apex] = roll;
+    }
+  }
+  return out;
+}
+
+std::vector<double> features_from_recordings(const FeatureSet& fs,
+                                             const std::vector<const Recording*>& per_condition) {
+  if (per_condition.size() != fs.conditions.size())
+    throw std::invalid_argument("features_from_recordings: one simulated recording per condition");
+  std::vector<double> out(fs.features.size(), kNaN);
+  for (std::size_t ci = 0; ci < fs.conditions.size(); ++ci) {
+    const Condition& c = fs.conditions[ci];
+    const Recording& r = *per_condition[ci];
+    double* o = out.data() + c.first_feature;
+    if (r.kind != c.kind)
+      throw std::invalid_argument("features_from_recordings: " + c.label + " simulated as " +
+                                  to_string(r.kind));
+    if (c.kind == Kind::slide) {
+      if (!r.angle_deg.empty())
+        o[0] = std::accumulate(r.angle_deg.begin(), r.angle_deg.end(), 0.0) /
+               static_cast<double>(r.angle_deg.size());
+    } else if (c.kind == Kind::compression) {
+      const double depth = c.fit.front()->max_depth_mm * 1e-3;
+      const CompressionValues v =
+          compression_values(r.time, r.displacement, r.force, depth, false, r.path);
+      for (std::size_t k = 0; k < c.n_features; ++k) o[k] = v.v[k];
+    } else {
+      try {
+        const DropValues v = drop_values(r.time, r.x, r.z, c.rest_offset, -1.0, r.path);
+        o[0] = v.accel;
+        o[1] = v.t_impact;
+        for (int k = 0; k < c.n_apex; ++k)
+          o[2 + k] =
+              k < static_cast<int>(v.apex.size()) ? v.apex[static_cast<std::size_t>(k)] : 0.0;
+        o[2 + c.n_apex] = v.roll;
+      } catch (const InputError&) {
+        // no flight and landing found: the NaNs stay (reported as such)
+      }
     }
   }
   return out;

@@ -76,6 +76,14 @@ FeatureSet build_features(const RecordingSet& set, Holdout holdout);
 /// Simulated trace of the condition's template recording, for the overlay plots: compression
 /// force (N) at the template's displacements, drop z (m) at its times.
 std::vector<double> simulate_trace(const FeatureSet& fs, const Condition& c, const ModelParams& p);
+/// The features of `fs` computed from simulated recordings, one per condition (e.g. full-scenario
+/// runs at the conditions), by the same extractors as the observed ones: compression at the
+/// depth levels (no offset: a simulation has none), drop with the condition's flight threshold,
+/// slide the mean of the simulated trials. A bounce the simulation does not show is 0 and a drop
+/// whose phases cannot be found gives NaN features, as in FeatureSet::simulate.
+std::vector<double> features_from_recordings(const FeatureSet& fs,
+                                             const std::vector<const Recording*>& per_condition);
+
 /// The template's observed trace after alignment (compression: force offset removed).
 std::vector<double> observed_trace(const Condition& c, const Recording& r);
 

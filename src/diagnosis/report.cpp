@@ -81,6 +81,35 @@ nlohmann::json to_json(const Diagnosis& d) {
   j["baseline"] = fit_json(d.rounds.front().base);
   j["final"] = fit_json(d.final_fit);
   j["final_phases"] = phases_json(d.final_phases);
+  if (d.full.done) {
+    auto side = [](const FullSide& s) {
+      nlohmann::json k = nlohmann::json::array();
+      for (const FullKindFit& x : s.kinds)
+        k.push_back({{"kind", to_string(x.kind)},
+                     {"chi2_fitted", x.chi2_fit},
+                     {"n_fitted", x.n_fit},
+                     {"chi2_holdout", x.chi2_holdout},
+                     {"n_holdout", x.n_holdout},
+                     {"chi2_reduced_fitted", x.chi2_reduced_fit},
+                     {"chi2_reduced_holdout", x.chi2_reduced_holdout},
+                     {"chi2_full_vs_reduced", x.chi2_full_vs_reduced},
+                     {"n_missing", x.n_missing}});
+      return nlohmann::json{{"overrides", s.overrides}, {"chi2_fitted", s.chi2_fit},
+                            {"n_fitted", s.n_fit},      {"chi2_holdout", s.chi2_holdout},
+                            {"n_holdout", s.n_holdout}, {"kinds", k},
+                            {"features", s.sim}};
+    };
+    j["full_scenario"] = {{"preset", d.full.preset},
+                          {"params", d.full.params},
+                          {"baseline", side(d.full.baseline)},
+                          {"final", side(d.full.final_side)},
+                          {"fit_improved", d.full.fit_improved},
+                          {"holdout_improved", d.full.holdout_improved},
+                          {"sentence", d.full.sentence},
+                          {"notes", d.full.notes},
+                          {"runs", d.full.runs},
+                          {"seconds", d.full.seconds}};
+  }
   nlohmann::json rounds = nlohmann::json::array();
   for (const Round& r : d.rounds) {
     nlohmann::json rj;
@@ -364,13 +393,37 @@ void write_report(const Diagnosis& d, const std::filesystem::path& dir) {
     << f3(f.chi2_holdout) << " (" << f.n_holdout << ") |\n| held-out: rms residual (sigma) | "
     << f3(b.n_holdout ? std::sqrt(b.chi2_holdout / b.n_holdout) : 0) << " | "
     << f3(f.n_holdout ? std::sqrt(f.chi2_holdout / f.n_holdout) : 0) << " |\n";
+  if (d.full.done) {
+    const FullCheck& c = d.full;
+    m << "\n## Fit with the full scenarios\n\n"
+      << c.sentence << "\n\n"
+      << "The baseline fit and the final parameters run through the full scenarios (preset "
+      << c.preset << ", parameter set " << c.params
+      << ") at the recordings' conditions; the same features, the same sigmas. "
+         "\"reduced\" is the reduced model's chi2 at the same parameters; \"full vs reduced\" "
+         "the chi2 between the two simulations (how unfaithful the reduced model is).\n\n"
+         "| kind | side | chi2 fitted (n) | chi2 held-out (n) | reduced: fitted / held-out | "
+         "full vs reduced |\n|---|---|---|---|---|---|\n";
+    for (int w = 0; w < 2; ++w) {
+      const FullSide& s = w == 0 ? c.baseline : c.final_side;
+      for (const FullKindFit& k : s.kinds)
+        m << "| " << to_string(k.kind) << " | " << (w == 0 ? "baseline" : "final") << " | "
+          << f3(k.chi2_fit) << " (" << k.n_fit << ") | " << f3(k.chi2_holdout) << " ("
+          << k.n_holdout << ") | " << f3(k.chi2_reduced_fit) << " / " << f3(k.chi2_reduced_holdout)
+          << " | " << f3(k.chi2_full_vs_reduced) << " |\n";
+    }
+    m << "\n";
+    for (const std::string& n : c.notes) m << "- " << n << "\n";
+  }
   m << "\n## Figures\n\n";
   for (const std::string& fig : figures) m << "![" << fig << "](" << fig << ")\n\n";
-  m << "## Provenance\n\n- model: the reduced single-contact model (not confirmed with the full "
-       "scenarios)\n- simulations: "
-    << d.features.evaluations << ", " << f3(d.seconds) << " s\n- thresholds: alpha "
-    << d.options.alpha << " (likelihood-ratio, Holm), screening " << d.options.alpha_screen
-    << ", power " << d.options.power
+  m << "## Provenance\n\n- model: the reduced single-contact model ("
+    << (d.full.done ? "checked with " + std::to_string(d.full.runs) + " full-scenario runs, " +
+                          f3(d.full.seconds) + " s"
+                    : std::string("not checked with the full scenarios: diagnose --full"))
+    << ")\n- simulations: " << d.features.evaluations << ", " << f3(d.seconds)
+    << " s\n- thresholds: alpha " << d.options.alpha << " (likelihood-ratio, Holm), screening "
+    << d.options.alpha_screen << ", power " << d.options.power
     << ", AICc -4 or BIC -6, held-out gain > 0 at 95 %\n- effective n: the "
        "number of fitted features (replicate means per phase)\n- optimiser: NLopt BOBYQA, "
     << d.options.starts << " starts, seed " << d.options.seed << "\n";

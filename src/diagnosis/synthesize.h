@@ -5,12 +5,19 @@
 // jitter), so the diagnosis can be tested blind. The truth goes to a separate JSON file that the
 // diagnosis never reads.
 //
-// The simulations are the reduced single-contact model (reduced_model.h); full-scenario twins
-// are not produced by this tool (see README.md, "what is not done").
+// Two kinds of twin: `reduced` (default) simulates every replicate with the reduced
+// single-contact model (reduced_model.h; fast, and the model the diagnosis refits, so the
+// diagnosis is tested without model error); `full` runs the scenario executables
+// (full_scenario.h: a clump seed on a soil bed, Bullet and the contact laws) with the truth as
+// seed_soil.* overrides and applies the same measurement model to the curves they record.
+// Replicate scatter in the full kind goes through the scenario keys: seed mass through a copy of
+// the seed's clump file with its mass (and inertia) scaled, orientation through drop.tilt_deg
+// and slide.spots_yaw_deg, bed packing through bed.seed (one bed per replicate number).
 #include <filesystem>
 #include <string>
 #include <vector>
 
+#include "diagnosis/full_scenario.h"
 #include "diagnosis/recording_set.h"
 #include "diagnosis/reduced_model.h"
 
@@ -33,6 +40,16 @@ struct MeasurementModel {
   double release_vx_scatter = 0.003;  ///< its SD (unit: m/s)
   double angle_noise = 0.2;           ///< slip-angle reading SD (unit: deg)
   double angle_quantum = 0.1;         ///< slip-angle reading resolution (unit: deg)
+  double orientation_scatter = 5.0;   ///< full kind: SD of the drop tilt (unit: deg)
+};
+
+/// [model] of a twin spec: which simulator makes the twins.
+struct TwinModel {
+  bool full = false;                       ///< kind = "full": the scenario executables
+  std::string preset = "ci";               ///< scenario preset (full)
+  std::string params = "soil_25";          ///< scenario parameter set (full)
+  double drop_tilt_deg = 10.0;             ///< nominal drop tilt about the seed's long axis (full)
+  std::string seed_shape = "horse_tooth";  ///< shipped clump scaled for the mass scatter (full)
 };
 
 struct CompressionPlan {
@@ -54,6 +71,7 @@ struct TwinSpec {
   std::string name = "twin";
   double seed_mass = 3.1e-4;  ///< nominal (unit: kg)
   ModelParams truth;
+  TwinModel model;
   MeasurementModel measurement;
   std::vector<CompressionPlan> compression;
   std::vector<DropPlan> drop;
@@ -61,15 +79,31 @@ struct TwinSpec {
   unsigned seed = 1;  ///< noise and scatter
 };
 
-/// Reads a twin spec (TOML: [experiment], [truth], [measurement], [[compression]], [[drop]],
-/// [[slide]]; keys as the struct fields, lengths in mm). Throws seedsim::InputError.
+/// Reads a twin spec (TOML: [experiment], [model], [truth], [measurement], [[compression]],
+/// [[drop]], [[slide]]; keys as the struct fields, lengths in mm). Throws seedsim::InputError
+/// (the full kind refuses a truth or a scatter it cannot represent: effective_modulus,
+/// viscous_time, drag_area, radius_scatter, modulus_scatter, release_vx).
 TwinSpec read_twin_spec(const std::filesystem::path& file);
 
-/// Makes the recording set (not written).
+/// Makes the recording set (not written) with the reduced model.
 RecordingSet synthesize(const TwinSpec& spec);
 
-/// Writes the set to `dir` and the truth (parameters, measurement model, seed) to `truth_file`.
+/// What the full kind drew for each replicate (for the truth file).
+struct FullDraw {
+  std::string run;                ///< the scenario run's tag
+  std::vector<std::string> sets;  ///< its --set overrides beyond the truth
+  double mass_factor = 1.0;       ///< seed mass / nominal
+};
+
+/// Makes the recording set with the full scenarios (`runner.work` receives the runs); `draws`
+/// (optional) receives what each run drew.
+RecordingSet synthesize_full(const TwinSpec& spec, const ScenarioRunner& runner,
+                             std::vector<FullDraw>* draws = nullptr);
+
+/// Writes the set to `dir` and the truth (parameters, measurement model, seed, and for the full
+/// kind the scenario, the overrides and each replicate's draws) to `truth_file`. `runner` is
+/// used by the full kind only.
 void write_twin(const TwinSpec& spec, const std::filesystem::path& dir,
-                const std::filesystem::path& truth_file);
+                const std::filesystem::path& truth_file, const ScenarioRunner& runner = {});
 
 }  // namespace seedsim::diag

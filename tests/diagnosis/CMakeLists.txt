@@ -1,6 +1,6 @@
 set(SEEDSIM_DIAGNOSIS_TESTS diagnosis_unit diagnosis_twins)
 seedsim_add_test(diagnosis_unit LABEL unit
-  SOURCES test_reader.cpp test_stats.cpp test_model.cpp LIBS seedsim_diagnosis Threads::Threads)
+  SOURCES test_reader.cpp test_stats.cpp test_model.cpp test_full.cpp LIBS seedsim_diagnosis Threads::Threads)
 seedsim_add_test(diagnosis_twins LABEL scenario
   SOURCES test_twins.cpp LIBS seedsim_diagnosis Threads::Threads)
 if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)

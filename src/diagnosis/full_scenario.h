@@ -1,0 +1,76 @@
+#pragma once
+// Full-scenario runs for the diagnosis: the scenario executables (scenarios/compression, drop,
+// slide: Bullet and the contact laws with a clump seed on a soil bed or a soil-material plane)
+// run as child processes with --set overrides; each writes its measured curves as a FORMAT.md
+// recording set (<out>/recording), which is read back with read_recording_set. `synthesize`
+// makes full-scenario twins with them, `diagnose --full` the fit before and after from
+// full-scenario simulations (the reduced model's faithfulness check).
+//
+// Why child processes and not the scenario libraries: the runs are independent (two at a time
+// on a 2-core machine), a failed run (an instability stop, exit status 3) is reported with its
+// log instead of taking the diagnosis down, and seedsim_diagnosis keeps no link to Bullet.
+//
+// Parameters both models share are carried over as seed_soil.* keys (surface energy,
+// plasticity ratio, restitution, static and rolling friction, tangential multiplier); the
+// reduced model's effective modulus stands for the whole bed and has no counterpart (the
+// scenario keeps its parameter set's moduli), nor have air drag and the rate-dependent damping.
+#include <filesystem>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "diagnosis/diagnose.h"
+#include "diagnosis/features.h"
+#include "diagnosis/recording_set.h"
+#include "diagnosis/reduced_model.h"
+
+namespace seedsim::diag {
+
+struct ScenarioRunner {
+  std::filesystem::path bin_dir;    ///< holds compression/compression, drop/drop, slide/slide
+  std::string preset = "ci";        ///< scenario preset
+  std::string params = "soil_25";   ///< scenario parameter set
+  std::filesystem::path work;       ///< each run writes <work>/<tag>/ (log.txt, recording/)
+  std::filesystem::path cache_dir;  ///< bed cache; empty: the scenarios' default
+  int jobs = 2;                     ///< runs at a time
+  std::function<void(const std::string&)> progress;  ///< one line per finished run; may be empty
+};
+
+struct ScenarioRun {
+  Kind kind = Kind::compression;
+  std::string tag;                ///< sub-folder of ScenarioRunner::work
+  std::vector<std::string> sets;  ///< key=value, as the scenarios' --set
+};
+
+/// Runs them, `jobs` at a time, and returns each run's recording set (in the order given).
+/// Throws std::runtime_error naming the run, its exit status and its log on a failed run.
+std::vector<RecordingSet> run_scenarios(const ScenarioRunner& r,
+                                        const std::vector<ScenarioRun>& runs);
+
+/// seed_soil.* overrides for the parameters the two models share (see the top of this file).
+std::vector<std::string> scenario_overrides(const ModelParams& p);
+
+/// The parameters of `p` that a full scenario cannot represent (non-null air drag or
+/// rate-dependent damping), by name.
+std::vector<std::string> without_counterpart(const ModelParams& p);
+
+/// Where the scenario executables are: $SEEDSIM_SCENARIO_BIN if set, else <build>/scenarios
+/// for an executable in <build>/src/diagnosis or <build>/tests/diagnosis.
+std::filesystem::path default_scenario_bin();
+
+/// One nominal full-scenario run per condition of `fs` at its conditions (compression depth,
+/// speed and sample rate; drop height, duration and frame rate; slide tilt rate), with `p`.
+std::vector<ScenarioRun> condition_runs(const FeatureSet& fs, const ModelParams& p,
+                                        const std::string& tag);
+
+/// Fit of `sim` (full-scenario features) against the recordings and against the reduced
+/// model's features `reduced` at the same parameters, per kind (see FullKindFit).
+FullSide full_side(const FeatureSet& fs, const std::vector<double>& sim,
+                   const std::vector<double>& reduced);
+
+/// Runs the full scenarios at the recordings' conditions with the baseline fit and the final
+/// parameters of `d` and fills d.full: chi^2 of the same features per kind, fitted and held
+/// out, before and after, and the reduced model's distance from the full scenarios.
+void check_with_full_scenarios(Diagnosis& d, const ScenarioRunner& r);
+
+}  // namespace seedsim::diag

@@ -1,0 +1,142 @@
+// The full-scenario plumbing of the diagnosis without running a scenario: the twin spec's full
+// kind (keys, refusals naming the line), the features computed from simulated recordings by
+// the same extractors as the observed ones, and the per-kind chi-square of a full-scenario side.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <fstream>
+
+#include "common/error.h"
+#include "diagnosis/full_scenario.h"
+#include "diagnosis/synthesize.h"
+
+using namespace seedsim::diag;
+
+namespace {
+
+std::filesystem::path write_spec(const std::string& name, const std::string& text) {
+  const std::filesystem::path p = std::filesystem::temp_directory_path() / name;
+  std::ofstream(p) << text;
+  return p;
+}
+
+/// A reduced-model twin without noise, offset, scatter or missing frames, one replicate each.
+TwinSpec clean_spec() {
+  TwinSpec s;
+  s.truth.plasticity_ratio = 0.4;
+  s.truth.surface_energy = 1.0;
+  MeasurementModel& m = s.measurement;
+  m = MeasurementModel{};
+  m.force_noise = m.force_offset = m.force_quantum = 0;
+  m.pixel = m.pixel_noise = m.missing_fraction = 0;
+  m.mass_scatter = m.radius_scatter = m.modulus_scatter = m.release_jitter = 0;
+  m.release_vx_scatter = m.angle_noise = m.angle_quantum = 0;
+  s.compression = {CompressionPlan{1e-3, 1e-3, 1}};
+  s.drop = {DropPlan{0.05, 0.5, 1}};
+  s.slide = {SlidePlan{3, 10.0}};
+  return s;
+}
+
+}  // namespace
+
+TEST(DiagnosisFull, TwinSpecFullKind) {
+  const TwinSpec s = read_twin_spec(write_spec("h3_full_ok.toml", R"(
+[model]
+kind = "full"
+preset = "ci"
+params = "soil_20"
+drop_tilt_deg = 5
+[truth]
+surface_energy = 1.5
+static_friction = 0.2
+[measurement]
+orientation_scatter_deg = 3
+[[drop]]
+height_mm = 20
+)"));
+  EXPECT_TRUE(s.model.full);
+  EXPECT_EQ(s.model.params, "soil_20");
+  EXPECT_DOUBLE_EQ(s.model.drop_tilt_deg, 5.0);
+  EXPECT_DOUBLE_EQ(s.measurement.orientation_scatter, 3.0);
+  // scatter the full scenarios cannot represent is off, not silently kept
+  EXPECT_EQ(s.measurement.modulus_scatter, 0.0);
+  EXPECT_EQ(s.measurement.release_vx, 0.0);
+  const std::vector<std::string> o = scenario_overrides(s.truth);
+  EXPECT_NE(std::find(o.begin(), o.end(), "seed_soil.surface_energy=1.5"), o.end());
+  EXPECT_NE(std::find(o.begin(), o.end(), "seed_soil.static_friction=0.2"), o.end());
+}
+
+TEST(DiagnosisFull, TwinSpecRefusesWhatTheScenariosCannotRepresent) {
+  auto message = [](const std::string& name, const std::string& text) {
+    try {
+      read_twin_spec(write_spec(name, text));
+    } catch (const seedsim::InputError& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  const std::string e1 =
+      message("h3_full_e1.toml", "[model]\nkind = \"full\"\n[truth]\neffective_modulus = 3e6\n");
+  EXPECT_NE(e1.find(":4"), std::string::npos) << e1;
+  EXPECT_NE(e1.find("truth.effective_modulus"), std::string::npos) << e1;
+  const std::string e2 = message(
+      "h3_full_e2.toml", "[measurement]\nmodulus_scatter = 0.1\n[model]\nkind = \"full\"\n");
+  EXPECT_NE(e2.find(":2"), std::string::npos) << e2;
+  EXPECT_NE(e2.find("modulus_scatter"), std::string::npos) << e2;
+  const std::string e3 = message("h3_full_e3.toml", "[model]\nkind = \"fully\"\n");
+  EXPECT_NE(e3.find(":2"), std::string::npos) << e3;
+  const std::string e4 = message("h3_full_e4.toml", "[model]\nmesh = \"x\"\n");
+  EXPECT_NE(e4.find("unknown key 'model.mesh'"), std::string::npos) << e4;
+}
+
+TEST(DiagnosisFull, FeaturesFromRecordingsMatchTheObservedOnes) {
+  // A recording treated as a simulation of its own condition gives back its observed features:
+  // the two paths use the same extractors (no offset: the clean twin has none).
+  const RecordingSet set = synthesize(clean_spec());
+  const FeatureSet fs = build_features(set, Holdout::none);
+  std::vector<const Recording*> per;
+  for (const Condition& c : fs.conditions) per.push_back(c.fit.front());
+  const std::vector<double> f = features_from_recordings(fs, per);
+  ASSERT_EQ(f.size(), fs.features.size());
+  for (std::size_t i = 0; i < f.size(); ++i)
+    EXPECT_NEAR(f[i], fs.features[i].observed, 1e-12 + 1e-9 * std::abs(fs.features[i].observed))
+        << fs.features[i].condition << " / " << fs.features[i].name;
+  // and the reduced model's own features agree with them to the extractor's resolution
+  const std::vector<double> sim = fs.simulate(clean_spec().truth);
+  const FullSide s = full_side(fs, f, sim);
+  for (const FullKindFit& k : s.kinds) {
+    EXPECT_NEAR(k.chi2_fit, 0.0, 1e-12) << to_string(k.kind);
+    EXPECT_LT(k.chi2_full_vs_reduced / std::max(k.n_fit, 1), 0.05) << to_string(k.kind);
+  }
+}
+
+TEST(DiagnosisFull, SideChiSquarePerKind) {
+  const RecordingSet set = synthesize(clean_spec());
+  const FeatureSet fs = build_features(set, Holdout::none);
+  std::vector<double> sim(fs.features.size()), red(fs.features.size());
+  std::size_t first_drop = fs.features.size();
+  for (std::size_t i = 0; i < sim.size(); ++i) {
+    sim[i] = red[i] = fs.features[i].observed;
+    if (fs.features[i].kind == Kind::drop && first_drop == fs.features.size()) first_drop = i;
+  }
+  ASSERT_LT(first_drop, sim.size());
+  sim[first_drop] += 2.0 * fs.features[first_drop].sigma;  // two sigma off: chi2 4
+  sim[0] = std::nan("");                                   // a compression feature missing
+  const FullSide s = full_side(fs, sim, red);
+  double total = 0;
+  for (const FullKindFit& k : s.kinds) {
+    total += k.chi2_fit;
+    if (k.kind == Kind::drop) {
+      EXPECT_NEAR(k.chi2_fit, 4.0, 1e-9);
+      EXPECT_NEAR(k.chi2_full_vs_reduced, 4.0, 1e-9);
+      EXPECT_NEAR(k.chi2_reduced_fit, 0.0, 1e-12);
+    } else {
+      EXPECT_NEAR(k.chi2_fit, 0.0, 1e-12);
+    }
+    if (k.kind == Kind::compression) {
+      EXPECT_EQ(k.n_missing, 1);
+    }
+  }
+  EXPECT_NEAR(s.chi2_fit, total, 1e-12);
+  EXPECT_EQ(s.n_fit, static_cast<int>(fs.features.size()) - 1);
+}
