@@ -28,11 +28,16 @@ law::Interaction interaction(const ModelParams& p) {
 }
 
 law::PairLaw pair_law(const ModelParams& p) {
-  law::PairLaw law;
-  law.p = interaction(p);
-  law.e_star = p.effective_modulus;
+  // Through the laws' own constructor (a seed against a rigid half-space), so whatever a
+  // PairLaw caches for its pair is filled; then E* and G* as the reduced model defines them.
   // Mindlin for a sphere on a half-space folded into E*: G* = G/(2 - nu), E = E*(1 - nu^2).
   const double e = p.effective_modulus * (1.0 - kPoisson * kPoisson);
+  law::Material seed, ground;
+  seed.shear_modulus = e / (2.0 * (1.0 + kPoisson));
+  seed.poisson_ratio = kPoisson;
+  ground.rigid = true;
+  law::PairLaw law = law::make_pair_law(interaction(p), seed, ground);
+  law.e_star = p.effective_modulus;
   law.g_star = e / (2.0 * (1.0 + kPoisson)) / (2.0 - kPoisson);
   law.beta = law::damping_beta(p.restitution);
   return law;
