@@ -10,6 +10,7 @@ PairLaw make_pair_law(const Interaction& p, const Material& a, const Material& b
   law.e_star = effective_youngs_modulus(a, b);
   law.g_star = effective_shear_modulus(a, b);
   law.beta = damping_beta(p.restitution);
+  law.eepa = eepa_constants(p, law.e_star, 1.0);
   return law;
 }
 
@@ -24,11 +25,12 @@ ContactResult evaluate_contact(const PairLaw& law, const ContactGeometry& g, Con
   NormalResult nr;
   double slope_exponent = 1.5;
   double virgin_work = 0.0;  // integral of the virgin branch from 0 to delta (first step only)
+  EepaConstants c;
   if (p.normal == NormalModel::eepa) {
-    const EepaConstants c = eepa_constants(p, law.e_star, g.radius_eff);
+    c = eepa_constants_at(law.eepa, p, law.e_star, g.radius_eff);
     nr = eepa_normal(c, delta, h);
     slope_exponent = c.n;
-    virgin_work = c.f0 * delta + c.k1 * std::pow(delta, c.n + 1.0) / (c.n + 1.0);
+    if (first_step) virgin_work = c.f0 * delta + c.k1 * power(delta, c.n + 1.0) / (c.n + 1.0);
   } else {
     nr = hertz_normal(law.e_star, g.radius_eff, delta);
     h.delta_prev = delta;
@@ -71,7 +73,7 @@ ContactResult evaluate_contact(const PairLaw& law, const ContactGeometry& g, Con
   // 3.-4. tangential
   double k_t;
   if (p.normal == NormalModel::eepa && slope_exponent == 1.0) {
-    k_t = p.tangential_multiplier * eepa_constants(p, law.e_star, g.radius_eff).k1;
+    k_t = p.tangential_multiplier * c.k1;
   } else {
     const double mult = p.normal == NormalModel::eepa ? p.tangential_multiplier : 1.0;
     k_t = mult * 8.0 * law.g_star * std::sqrt(g.radius_eff * delta);  // S_t, eepa.md 3 and 5

@@ -53,6 +53,9 @@ struct PairLaw {
   double e_star = 0.0;  ///< E* (unit: Pa)
   double g_star = 0.0;  ///< G* (unit: Pa)
   double beta = 0.0;    ///< Tsuji's beta from the restitution
+  /// EEPA constants of the pair at R* = 1 m: the roots of the exponents taken once, so that
+  /// each contact and step only rescales k1 to its R* (eepa_constants_at).
+  EepaConstants eepa;
 };
 PairLaw make_pair_law(const Interaction& p, const Material& a, const Material& b);
 

@@ -14,9 +14,16 @@ EepaConstants eepa_constants(const Interaction& p, double e_star, double r_star)
   c.lambda_p = p.plasticity_ratio;
   c.surface_energy = p.surface_energy;
   c.k_adh_direct = p.k_adh_direct;
+  c.lambda_root = root(p.plasticity_ratio, p.slope_exponent);
+  c.half_root = root(0.5, p.slope_exponent);
+  return eepa_constants_at(c, p, e_star, r_star);
+}
+
+EepaConstants eepa_constants_at(const EepaConstants& pair, const Interaction& p, double e_star,
+                                double r_star) {
+  EepaConstants c = pair;
   c.r_star = r_star;
-  c.k1 = p.k1_direct > 0.0 ? p.k1_direct
-                           : (4.0 / 3.0) * e_star * std::pow(r_star, 2.0 - p.slope_exponent);
+  c.k1 = p.k1_direct > 0.0 ? p.k1_direct : (4.0 / 3.0) * e_star * power(r_star, 2.0 - c.n);
   c.k2 = c.k1 / (1.0 - p.plasticity_ratio);  // eepa.md 4.3
   return c;
 }
@@ -26,15 +33,15 @@ double eepa_adhesive_stiffness(const EepaConstants& c, double delta_p) {
   if (!(delta_p > 0.0) || c.surface_energy <= 0.0) return 0.0;  // guard the 0/0 (4.5 step 6)
   const double a = std::sqrt(2.0 * c.r_star * delta_p);
   double f_a = 1.5 * std::numbers::pi * c.surface_energy * a;
-  const double dpn = std::pow(delta_p, c.n);
+  const double dpn = power(delta_p, c.n);
   double delta_min;
   if (f_a > 0.5 * c.k2 * dpn) {
     f_a = 0.5 * c.k2 * dpn;
-    delta_min = std::pow(0.5, 1.0 / c.n) * delta_p;
+    delta_min = c.half_root * delta_p;
   } else {
-    delta_min = std::pow(dpn - f_a / c.k2, 1.0 / c.n);
+    delta_min = root(dpn - f_a / c.k2, c.n);
   }
-  return f_a / std::pow(delta_min, c.chi);
+  return f_a / power(delta_min, c.chi);
 }
 
 double eepa_stored_energy(const EepaConstants& c, double delta, double delta_p) {
@@ -43,16 +50,19 @@ double eepa_stored_energy(const EepaConstants& c, double delta, double delta_p) 
   // k2 line, so both are stored; dropping the tensile part (as a first version did) booked it
   // as dissipated on the way down and as negative hysteresis on the way back up.
   const double n1 = c.n + 1.0;
-  return c.f0 * delta + c.k2 * ((std::pow(delta, n1) - std::pow(delta_p, n1)) / n1 -
-                                std::pow(delta_p, c.n) * (delta - delta_p));
+  const double dpn = power(delta_p, c.n);
+  return c.f0 * delta + c.k2 * ((power(delta, n1) - dpn * delta_p) / n1 - dpn * (delta - delta_p));
 }
 
 NormalResult eepa_normal(const EepaConstants& c, double delta, ContactHistory& h) {
   NormalResult r;
   if (!(delta > 0.0)) return r;
-  const double dn = std::pow(delta, c.n);
-  const double dx = std::pow(delta, c.chi);
-  double fu = c.k2 * (dn - std::pow(h.delta_p, c.n));
+  // The powers of delta once each, without pow() for n = 3/2 (and chi = n, the usual case).
+  const bool n15 = c.n == 1.5;
+  const double sq = n15 ? std::sqrt(delta) : 0.0;
+  const double dn = n15 ? delta * sq : std::pow(delta, c.n);
+  const double dx = c.chi == c.n ? dn : power(delta, c.chi);
+  double fu = c.k2 * (dn - power(h.delta_p, c.n));
   if (!(fu > -h.k_adh * dx) && delta > h.delta_prev) {
     // Reloading from the adhesive branch (eepa.md 4.6): a new k2 line through the turning
     // point (delta_prev, f0 - k_adh delta_prev^chi), which was on the adhesive branch because
@@ -62,18 +72,18 @@ NormalResult eepa_normal(const EepaConstants& c, double delta, ContactHistory& h
     // irreversible adhesive curve and created energy of O(step).) k_adh stays frozen so the
     // force does not jump (4.6 [Rec]).
     const double dq = h.delta_prev;
-    h.delta_p = std::pow(std::pow(dq, c.n) + (h.k_adh / c.k2) * std::pow(dq, c.chi), 1.0 / c.n);
-    fu = c.k2 * (dn - std::pow(h.delta_p, c.n));
+    h.delta_p = root(power(dq, c.n) + (h.k_adh / c.k2) * power(dq, c.chi), c.n);
+    fu = c.k2 * (dn - power(h.delta_p, c.n));
   }
   const double k1dn = c.k1 * dn;
-  const double dnm1 = std::pow(delta, c.n - 1.0);
+  const double dnm1 = n15 ? sq : std::pow(delta, c.n - 1.0);
   // Virgin-branch test with a relative tolerance: on that branch fu == k1 dn analytically and
   // round-off would otherwise flip the reported branch every step (eepa.md 4.9).
   if (fu >= k1dn * (1.0 - 1e-12)) {
     r.branch = Branch::loading;
     r.f_spring = c.f0 + k1dn;
     h.delta_max = std::max(h.delta_max, delta);
-    h.delta_p = std::pow(c.lambda_p, 1.0 / c.n) * delta;  // delta_p = lambda_p^(1/n) delta_max
+    h.delta_p = c.lambda_root * delta;  // delta_p = lambda_p^(1/n) delta_max
     h.k_adh = eepa_adhesive_stiffness(c, h.delta_p);
     r.k_tangent = c.n * c.k1 * dnm1;
   } else if (fu > -h.k_adh * dx) {
@@ -83,7 +93,7 @@ NormalResult eepa_normal(const EepaConstants& c, double delta, ContactHistory& h
   } else {
     r.branch = Branch::adhesive;
     r.f_spring = c.f0 - h.k_adh * dx;
-    const double k_adh_slope = c.chi > 0.0 ? c.chi * h.k_adh * std::pow(delta, c.chi - 1.0) : 0.0;
+    const double k_adh_slope = c.chi > 0.0 ? c.chi * h.k_adh * power(delta, c.chi - 1.0) : 0.0;
     r.k_tangent = std::clamp(k_adh_slope, 0.0, c.n * c.k2 * dnm1);
   }
   h.delta_prev = delta;
@@ -92,7 +102,7 @@ NormalResult eepa_normal(const EepaConstants& c, double delta, ContactHistory& h
   // to, so the stored energy does not jump there, and it vanishes at separation. Going down the
   // adhesive branch it falls no faster than the work done, so the hysteresis stays >= 0.
   const double dp_stored =
-      r.branch == Branch::adhesive ? std::pow(dn + (h.k_adh / c.k2) * dx, 1.0 / c.n) : h.delta_p;
+      r.branch == Branch::adhesive ? root(dn + (h.k_adh / c.k2) * dx, c.n) : h.delta_p;
   r.stored = eepa_stored_energy(c, delta, dp_stored);
   r.limit_force = r.branch == Branch::adhesive ? 0.0 : std::abs(r.f_spring + h.k_adh * dx - c.f0);
   return r;

@@ -9,6 +9,27 @@
 
 namespace seedsim::law {
 
+/// x^n without pow() for the exponents the laws use in practice (x^1.5 as x sqrt(x): a fifth of
+/// the cost, in the hot loop of every EEPA contact), std::pow for any other. The fast forms
+/// differ from pow in the last bit or two; NaN for x < 0 as pow gives for non-integer n.
+inline double power(double x, double n) {
+  if (n == 1.5) return x * std::sqrt(x);
+  if (n == 1.0) return x;
+  if (n == 0.5) return std::sqrt(x);
+  if (n == 2.5) return x * x * std::sqrt(x);
+  if (n == 2.0) return x * x;
+  if (n == 3.0) return x * x * x;
+  return std::pow(x, n);
+}
+
+/// x^(1/n), the inverse of power(x, n): cbrt(x^2) for n = 3/2.
+inline double root(double x, double n) {
+  if (n == 1.5) return std::cbrt(x * x);
+  if (n == 1.0) return x;
+  if (n == 2.0) return std::sqrt(x);
+  return std::pow(x, 1.0 / n);
+}
+
 struct NormalResult {
   double f_spring = 0.0;   ///< elastic/hysteretic normal force, damping excluded (unit: N)
   double k_tangent = 0.0;  ///< tangent stiffness dF/d(delta) of the active branch (unit: N/m)
@@ -46,11 +67,17 @@ struct EepaConstants {
   double surface_energy = 0.0;  ///< Delta gamma (unit: J/m^2)
   double k_adh_direct = 0.0;    ///< > 0: fixed adhesive stiffness (unit: N/m^chi)
   double r_star = 0.0;          ///< R* (unit: m)
+  double lambda_root = 0.0;     ///< lambda_p^(1/n): delta_p / delta_max on the virgin branch
+  double half_root = 0.0;       ///< 0.5^(1/n): delta_min / delta_p where adhesion is capped
 };
 
 /// k1 = (4/3) E* R*^(2 - n): exact Hertz at n = 3/2 and dimensionally consistent for any n
 /// (eepa.md 4.2 [Rec]); for n != 3/2 it is a calibration constant. k1_direct overrides it.
 EepaConstants eepa_constants(const Interaction& p, double e_star, double r_star);
+/// The same constants at another R*, from those of any R* of the same pair (no roots taken:
+/// for the force loop, which needs them once per contact and step).
+EepaConstants eepa_constants_at(const EepaConstants& pair, const Interaction& p, double e_star,
+                                double r_star);
 
 /// Adhesive stiffness from the surface energy at plastic overlap delta_p (eepa.md 4.5):
 /// contact radius a = sqrt(2 R* delta_p) (geometric, also valid against walls), adhesion
