@@ -92,6 +92,8 @@ ContactResult evaluate_contact(const PairLaw& law, const ContactGeometry& g, Con
     RollingResult rr;
     if (p.rolling == RollingModel::constant_torque) {
       rr = rolling_constant_torque(p.rolling_friction, nr.f_spring, g);
+    } else if (p.rolling == RollingModel::relative_cdt) {
+      rr = rolling_relative_cdt(p.rolling_friction, nr.f_spring, g);
     } else if (p.rolling == RollingModel::epsd) {
       rr = rolling_epsd(p.rolling_friction, p.rolling_damping_ratio, nr.k_tangent, nr.f_spring, g,
                         h.rolling_spring);

@@ -24,6 +24,8 @@ const char* to_string(RollingModel m) {
       return "constant-torque";
     case RollingModel::epsd:
       return "epsd";
+    case RollingModel::relative_cdt:
+      return "relative-cdt";
   }
   return "?";
 }

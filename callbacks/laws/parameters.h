@@ -22,7 +22,11 @@ struct Material {
 };
 
 enum class NormalModel { hertz_mindlin, eepa };
-enum class RollingModel { none, constant_torque, epsd };
+/// Rolling resistance. `constant_torque`: EDEM's standard model, each body's torque against its
+/// own angular velocity. `relative_cdt`: one torque against the relative rolling velocity,
+/// equal and opposite on the two bodies (Ai et al. 2011 model A as LIGGGHTS' `cdt`). `epsd`:
+/// Ai et al.'s elastic-plastic spring-dashpot (EDEM's Type C).
+enum class RollingModel { none, constant_torque, epsd, relative_cdt };
 /// Tangential spring bookkeeping. `total_displacement`: EDEM Hertz-Mindlin, F_t = -S_t xi.
 /// `incremental_force`: Thakur et al. 2014 eq. 9-10, F_t(n) = F_t(n-1) - k_t dxi.
 enum class TangentialSpring { total_displacement, incremental_force };

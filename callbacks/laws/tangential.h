@@ -1,6 +1,7 @@
 #pragma once
 // Tangential spring with a Coulomb limit and viscous damping (EDEM Hertz-Mindlin; Thakur et al.
-// 2014 eq. 9-13 for EEPA), and the two rolling-resistance models of EDEM.
+// 2014 eq. 9-13 for EEPA), the two rolling-resistance models of EDEM, and the relative-omega
+// constant directional torque of LIGGGHTS.
 #include <algorithm>
 #include <cmath>
 
@@ -103,6 +104,29 @@ inline RollingResult rolling_constant_torque(double mu_r, double normal_force,
   if (!g.j_is_wall) {
     r.torque_j = detail::clipped_constant_torque(f * g.arm_j, g.omega_j, g.rolling_inertia_j, g.dt);
   }
+  r.dissipated = -(r.torque_i.dot(g.omega_i) + r.torque_j.dot(g.omega_j)) * g.dt;
+  return r;
+}
+
+/// Constant directional torque on the relative rotation (Ai et al. 2011 model A, in the form
+/// LIGGGHTS documents for `rolling_friction cdt`): one torque of size mu_r F_n R* against the
+/// rolling part of the relative angular velocity, w_r = (omega_i - omega_j) with its component
+/// along the normal (torsion) removed; -M w_r/|w_r| on i and +M w_r/|w_r| on j, so the pair
+/// gets no net torque from it. omega_j is zero for a static wall, which takes no torque. No
+/// clip: it vanishes at w_r = 0 only, so a pair rolling together at the same rate (a column of
+/// spheres leaning over as one) feels none, unlike constant_torque, which resists each body's
+/// own rotation. Dissipates M |w_r| dt >= 0 per step.
+inline RollingResult rolling_relative_cdt(double mu_r, double normal_force,
+                                          const ContactGeometry& g) {
+  RollingResult r;
+  const Vec3& n = g.normal;
+  Vec3 w_r = g.omega_i - g.omega_j;
+  w_r -= w_r.dot(n) * n;
+  const double w = w_r.norm();
+  const double m = mu_r * std::abs(normal_force) * g.radius_eff;
+  if (w == 0.0 || !(m > 0.0)) return r;
+  r.torque_i = -m * (w_r / w);
+  if (!g.j_is_wall) r.torque_j = -r.torque_i;
   r.dissipated = -(r.torque_i.dot(g.omega_i) + r.torque_j.dot(g.omega_j)) * g.dt;
   return r;
 }

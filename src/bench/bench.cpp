@@ -358,6 +358,7 @@ int main(int argc, char** argv) {
   bool eepa = true;
   double skin = 0.4;
   double rolling_friction = SettleCase{}.rolling_friction;
+  std::string rolling_model = "constant_torque";
   std::vector<std::uint64_t> seeds{SettleCase{}.seed};
   app.add_option("--layers", layer_list,
                  "lattice layers, one or more: 2 = settle-1k, 22 = settle-10k, 103 = settle-50k")
@@ -377,6 +378,10 @@ int main(int argc, char** argv) {
   app.add_option("--rolling-friction", rolling_friction,
                  "rolling friction coefficient of every contact (benchmark.md: 0.05)")
       ->check(CLI::NonNegativeNumber);
+  app.add_option("--rolling-model", rolling_model,
+                 "rolling model of every contact: constant_torque (EDEM, each body's own omega; "
+                 "benchmark.md), relative_cdt (LIGGGHTS' cdt, the relative omega), epsd, none")
+      ->check(CLI::IsMember({"constant_torque", "relative_cdt", "epsd", "none"}));
   app.add_option("--json", json_path, "also write the figures to this JSON file");
   app.add_option("--liggghts", liggghts_exe, "LIGGGHTS executable (name in PATH or a path)");
   app.add_option("--liggghts-script", liggghts_script, "LIGGGHTS input script of the case");
@@ -414,11 +419,15 @@ int main(int argc, char** argv) {
       c.layers = layers;
       c.seed = seed;
       c.rolling_friction = rolling_friction;
+      c.rolling = rolling_model == "relative_cdt" ? law::RollingModel::relative_cdt
+                  : rolling_model == "epsd"       ? law::RollingModel::epsd
+                  : rolling_model == "none"       ? law::RollingModel::none
+                                                  : law::RollingModel::constant_torque;
       std::printf(
           "\nsettle-N: %d layers (%d spheres), %ld steps of %.1e s, lattice seed %llu, rolling "
-          "friction %g\n",
+          "friction %g (%s)\n",
           layers, 484 * layers, steps, c.dt, static_cast<unsigned long long>(c.seed),
-          c.rolling_friction);
+          c.rolling_friction, law::to_string(c.rolling));
       std::vector<Figures> all;
       auto dem = [&](ContactMode mode, long n, const std::string& name, double sk, int threads,
                      const SettleCase& sc) {
@@ -466,6 +475,7 @@ int main(int argc, char** argv) {
         jc["layers"] = layers;
         jc["seed"] = seed;
         jc["rolling_friction"] = c.rolling_friction;
+        jc["rolling_model"] = law::to_string(c.rolling);
         jc["sphere_steps_per_second"] = sps;
         jc["sphere_steps_per_cpu_second"] =
             f.cpu_seconds > 0

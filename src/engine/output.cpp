@@ -28,6 +28,9 @@ std::string parameters_json(const World& w) {
       {"rolling_constant_torque",
        "EDEM standard: -mu_r |f_spring| R_i omega_i/|omega_i|, no-reversal clip"},
       {"rolling_epsd", "Ai et al. 2011 type C, k_r = 2.25 k_n mu_r^2 R*^2, k_n tangent stiffness"},
+      {"rolling_relative_cdt",
+       "LIGGGHTS cdt: -mu_r |f_spring| R* w_r/|w_r|, w_r = omega_i - omega_j without torsion, "
+       "equal and opposite, no clip"},
   };
   for (std::size_t t = 0; t < w.type_count(); ++t) {
     const law::Material& m = w.material(static_cast<int>(t));

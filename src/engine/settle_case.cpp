@@ -26,7 +26,7 @@ void build_settle_case(World& w, const SettleCase& c) {
   p.restitution = 0.5;
   p.static_friction = 0.5;
   p.rolling_friction = c.rolling_friction;
-  p.rolling = law::RollingModel::constant_torque;
+  p.rolling = c.rolling;
   if (c.normal == law::NormalModel::eepa) {
     p.plasticity_ratio = 0.5;
     p.surface_energy = 0.5;

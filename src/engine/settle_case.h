@@ -13,6 +13,9 @@ struct SettleCase {
   double dt = 1.0e-5;             ///< (unit: s)
   law::NormalModel normal = law::NormalModel::hertz_mindlin;
   double rolling_friction = 0.05;  ///< mu_r, constant torque (benchmark.md: 0.05)
+  /// benchmark.md: EDEM's constant torque; relative_cdt is LIGGGHTS' definition of the same
+  /// name (the cross-check of src/bench/README.md).
+  law::RollingModel rolling = law::RollingModel::constant_torque;
 };
 
 /// Adds the box (floor and four side walls), the spheres and their parameters to `world`.

@@ -152,7 +152,11 @@ TEST(Incline, SlidesWithCoulombAcceleration) {
   EXPECT_NEAR(r.acceleration / a, 1.0, 0.01);
 }
 
-TEST(Rolling, ConstantTorqueStoppingDistance) {
+/// A sphere rolling without slip on a stiff floor under a constant rolling torque
+/// mu_r F_n R stops after 7 v0^2 / (10 mu_r g): m a = -F_t, (2/5) m R^2 alpha = F_t R - mu_r m g R
+/// with a = alpha R gives a = -(5/7) mu_r g. Both constant-torque models reduce to it against a
+/// static wall (the relative-omega one with R* = R, the own-omega one with its arm R - delta/2).
+double rolling_stop_ratio(law::RollingModel model) {
   WorldConfig cfg;
   World w(cfg);
   const int ball = w.add_type("ball", material(1e7, 0.3, 2600));
@@ -161,7 +165,7 @@ TEST(Rolling, ConstantTorqueStoppingDistance) {
   p.restitution = 0.5;
   p.static_friction = 0.5;
   p.rolling_friction = 0.05;
-  p.rolling = law::RollingModel::constant_torque;
+  p.rolling = model;
   w.set_interaction(ball, floor, p);
   const double r = 2e-3, v0 = 0.2;
   // Start at its static overlap so no bounce disturbs the roll.
@@ -183,9 +187,17 @@ TEST(Rolling, ConstantTorqueStoppingDistance) {
   }
   const double s = w.position(0).x() - x0;
   const double expected = 7 * v0 * v0 / (10 * 0.05 * 9.81);
-  std::printf("rolling stop: %.5f m, expected 7 v0^2/(10 mu_r g) = %.5f m (err %.3g%%)\n", s,
-              expected, 100 * (s / expected - 1));
-  EXPECT_NEAR(s / expected, 1.0, 0.02);
+  std::printf("rolling stop (%s): %.5f m, expected 7 v0^2/(10 mu_r g) = %.5f m (err %.3g%%)\n",
+              law::to_string(model), s, expected, 100 * (s / expected - 1));
+  return s / expected;
+}
+
+TEST(Rolling, ConstantTorqueStoppingDistance) {
+  EXPECT_NEAR(rolling_stop_ratio(law::RollingModel::constant_torque), 1.0, 0.02);
+}
+
+TEST(Rolling, RelativeCdtStoppingDistance) {
+  EXPECT_NEAR(rolling_stop_ratio(law::RollingModel::relative_cdt), 1.0, 0.02);
 }
 
 TEST(Broadphase, CandidatePairsNearTrueAabbOverlaps) {

@@ -226,6 +226,84 @@ TEST(Rolling, TypeCStiffnessAndLimit) {
   EXPECT_NEAR(r.torque_i.x(), -k_r * 2.0 * 1e-5 - c_r * 2.0, 1e-12 * c_r);
 }
 
+TEST(Rolling, RelativeCdtOpposesTheRelativeRollingVelocityWithMuRFnRStar) {
+  const double mu_r = 0.05, f_n = 12.0, r_star = 0.5e-3;
+  ContactGeometry g;
+  g.normal = Vec3(0, 0, 1);
+  g.radius_eff = r_star;
+  g.omega_i = Vec3(3.0, 1.0, 7.0);  // 7 about the normal on i and 2 on j: torsion, no rolling
+  g.omega_j = Vec3(-1.0, 4.0, 2.0);
+  g.arm_i = g.arm_j = 1e-3;
+  g.rolling_inertia_i = g.rolling_inertia_j = 1e-12;  // tiny: a clip would show
+  g.dt = 1e-5;
+  const RollingResult r = rolling_relative_cdt(mu_r, f_n, g);
+  // w_r = (4, -3, 0): the torque on i is -mu_r F_n R* (0.8, -0.6, 0), on j the opposite
+  const double m = mu_r * f_n * r_star;
+  EXPECT_NEAR((r.torque_i - (-m) * Vec3(0.8, -0.6, 0)).norm(), 0.0, 1e-15 * m);
+  EXPECT_EQ(r.torque_j, -r.torque_i);
+  EXPECT_NEAR(r.torque_i.norm(), m, 1e-15 * m);  // full size: no clip, whatever the inertia
+  // dissipation M |w_r| dt, the work of the pair of torques on the relative rotation
+  EXPECT_NEAR(r.dissipated, m * 5.0 * 1e-5, 1e-12 * m * 5e-5);
+  // the sign of the normal force does not matter (it enters by its size), its size does
+  EXPECT_EQ(rolling_relative_cdt(mu_r, -f_n, g).torque_i, r.torque_i);
+  EXPECT_NEAR(rolling_relative_cdt(mu_r, 2 * f_n, g).torque_i.norm(), 2 * m, 1e-15 * m);
+}
+
+TEST(Rolling, RelativeCdtIsZeroWithoutRelativeRollingAndTheWallTakesNothing) {
+  ContactGeometry g;
+  g.normal = Vec3(0.6, 0, 0.8);
+  g.radius_eff = 1e-3;
+  g.dt = 1e-5;
+  // two spheres turning together at the same rate: constant_torque brakes both, cdt neither
+  g.omega_i = g.omega_j = Vec3(0, 5.0, 0);
+  g.arm_i = g.arm_j = 1e-3;
+  const RollingResult same = rolling_relative_cdt(0.1, 10.0, g);
+  EXPECT_EQ(same.torque_i, Vec3::Zero());
+  EXPECT_EQ(same.torque_j, Vec3::Zero());
+  EXPECT_EQ(same.dissipated, 0.0);
+  EXPECT_GT(rolling_constant_torque(0.1, 10.0, g).torque_i.norm(), 0.0);
+  // relative rotation about the normal only (twisting): removed, no torque
+  g.omega_i = g.omega_j + 3.0 * g.normal;
+  EXPECT_EQ(rolling_relative_cdt(0.1, 10.0, g).torque_i.norm(), 0.0);
+  // a sphere rolling on a static wall: omega_j = 0, the torque on i only, against omega_i
+  g.omega_j = Vec3::Zero();
+  g.omega_i = Vec3(0, 2.0, 0);
+  g.j_is_wall = true;
+  const RollingResult w = rolling_relative_cdt(0.1, 10.0, g);
+  EXPECT_NEAR((w.torque_i - Vec3(0, -0.1 * 10.0 * 1e-3, 0)).norm(), 0.0, 1e-18);
+  EXPECT_EQ(w.torque_j, Vec3::Zero());
+  // no normal force, no torque
+  EXPECT_EQ(rolling_relative_cdt(0.1, 0.0, g).torque_i, Vec3::Zero());
+}
+
+TEST(Rolling, ComposedRelativeCdtGivesEqualAndOppositeTorquesFromTheSpringForce) {
+  Interaction p;
+  p.restitution = 0.5;
+  p.static_friction = 0.5;
+  p.rolling_friction = 0.05;
+  p.rolling = RollingModel::relative_cdt;
+  const PairLaw law = make_pair_law(p, test::soft(), test::soft());
+  ContactGeometry g;
+  g.overlap = 10e-6;
+  g.normal = Vec3(0, 0, 1);
+  g.velocity = Vec3(0, 0, 0.01);  // approaching: damping adds to the normal force
+  g.omega_i = Vec3(1.0, 0, 0);
+  g.omega_j = Vec3(0, 1.0, 0);
+  g.radius_eff = 0.5e-3;
+  g.mass_eff = 1e-6;
+  g.arm_i = g.arm_j = 1e-3;
+  g.dt = 1e-6;
+  ContactHistory h;
+  const ContactResult r = evaluate_contact(law, g, h);
+  EXPECT_EQ(r.torque_j, -r.torque_i);
+  // the size uses the spring force (as constant_torque does), not spring + damping
+  EXPECT_NEAR(r.torque_i.norm(), 0.05 * r.f_spring * 0.5e-3, 1e-12 * r.torque_i.norm());
+  EXPECT_NE(r.f_spring, r.normal_force);
+  EXPECT_NEAR(r.torque_i.normalized().dot(Vec3(-1, 1, 0).normalized()), 1.0, 1e-12);
+  EXPECT_NEAR(r.energy.rolling, r.torque_i.norm() * std::sqrt(2.0) * 1e-6,
+              1e-12 * r.energy.rolling);
+}
+
 // ---- objectivity --------------------------------------------------------------------------------
 
 PairLaw full_law(RollingModel rolling) {
@@ -260,7 +338,8 @@ ContactGeometry pair_geometry(int step) {
 }
 
 TEST(Objectivity, SwappingTheBodiesFlipsTheForceAndSwapsTheTorques) {
-  for (RollingModel rm : {RollingModel::constant_torque, RollingModel::epsd}) {
+  for (RollingModel rm :
+       {RollingModel::constant_torque, RollingModel::epsd, RollingModel::relative_cdt}) {
     const PairLaw law = full_law(rm);
     ContactHistory a, b;
     for (int k = 0; k < 40; ++k) {
@@ -291,7 +370,8 @@ TEST(Objectivity, SwappingTheBodiesFlipsTheForceAndSwapsTheTorques) {
 TEST(Objectivity, RotatingTheLoadedContactRotatesTheForceThroughManySteps) {
   const Eigen::Matrix3d q =
       Eigen::AngleAxisd(1.1, Vec3(0.3, -0.5, 0.8).normalized()).toRotationMatrix();
-  for (RollingModel rm : {RollingModel::constant_torque, RollingModel::epsd}) {
+  for (RollingModel rm :
+       {RollingModel::constant_torque, RollingModel::epsd, RollingModel::relative_cdt}) {
     const PairLaw law = full_law(rm);
     ContactHistory a, b;
     bool slid = false;
