@@ -6,6 +6,7 @@ add_library(seedsim_scenario STATIC
   cli.cpp
   clump_body.cpp
   config.cpp
+  contact_force.cpp
   params.cpp
   recording.cpp
   resources.cpp

@@ -12,6 +12,7 @@
 #include "cli.h"
 #include "clump_body.h"
 #include "common/error.h"
+#include "contact_force.h"
 #include "recording.h"
 
 namespace seedsim::scenario {
@@ -208,6 +209,67 @@ TEST(SoilBed, PreparedOnceThenReusedBitForBit) {
   SeedSoilParams p3 = p;
   p3.seed_soil.surface_energy = 1.0;
   EXPECT_EQ(prepare_bed(spec, p3, cache, false).key, a.key);
+}
+
+// The probe force of a scenario under Bullet's contacts is summed from the contact records
+// (contact_force.h). Under our laws the same sum must be what the engine itself adds up for a
+// prescribed body (no gravity acts on it), to round-off.
+TEST(ContactForce, RecordsSumToTheEngineForceOfAPrescribedBody) {
+  CommonOptions o("compression");
+  scenario::Setup s = scenario::Setup::load(o);
+  World w(s.world_config());
+  const scenario::TypeIds t = s.params.add_to(w);
+  w.add_wall(make_plane("floor", t.wall, Vec3::Zero(), Vec3::UnitZ()));
+  const double r = 1e-3;
+  const int soil = w.add_body(sphere_body(r, s.params.soil.density, t.soil, Vec3(0, 0, r)));
+  BodyDef probe = sphere_body(r, s.params.seed.density, t.seed, Vec3(0.2e-3, 0, 3 * r));
+  probe.motion = BodyMotion::prescribed;
+  probe.prescribed.segments.push_back({0.0, 1.0, Vec3(0, 0, -0.02), Vec3::Zero(), probe.position});
+  const int seed = w.add_body(probe);
+  w.initialize();
+  // 1.5 ms at 20 mm/s: 30 um past touching, a loaded, partly tangential contact.
+  double largest = 0;
+  while (w.time() < 1.5e-3 + 1e-12) {
+    w.step();
+    const Vec3 sum = scenario::contact_force_on(w, seed);
+    EXPECT_LE((sum - w.force(seed)).norm(), 1e-12 * (1 + w.force(seed).norm()));
+    largest = std::max(largest, sum.z());
+  }
+  EXPECT_GT(largest, 1e-3);  // the contact was loaded (so the comparison meant something)
+  // For a free body the records are the engine's force less gravity.
+  const Vec3 g = w.mass(soil) * w.config().gravity;
+  EXPECT_LE((scenario::contact_force_on(w, soil) + g - w.force(soil)).norm(),
+            1e-12 * w.force(soil).norm() + 1e-15);
+}
+
+// Under Bullet's contacts the records carry the solver's impulses over the step. A sphere at
+// rest on the floor must, on average, be held up by its weight (its momentum does not change),
+// which checks the sum's sign, its units (impulse / dt) and that no impulse is missed.
+TEST(ContactForce, BulletImpulsesHoldARestingSphereUpByItsWeight) {
+  CommonOptions o("compression");
+  o.contacts = "bullet";
+  scenario::Setup s = scenario::Setup::load(o);
+  World w(s.world_config());
+  const scenario::TypeIds t = s.params.add_to(w);
+  w.add_wall(make_plane("floor", t.wall, Vec3::Zero(), Vec3::UnitZ()));
+  const double r = 1e-3;
+  const int b = w.add_body(sphere_body(r, s.params.soil.density, t.soil, Vec3(0, 0, r)));
+  w.initialize();
+  const double weight = -w.mass(b) * w.config().gravity.z();
+  for (int k = 0; k < 2000; ++k) w.step();  // settle onto the floor
+  double sum = 0;
+  const int n = 4000;
+  const double z0 = w.position(b).z(), v0 = w.velocity(b).z();
+  for (int k = 0; k < n; ++k) {
+    w.step();
+    sum += scenario::contact_force_on(w, b).z();
+  }
+  // Impulse-momentum over the window: mean contact force = weight + m dv / (n dt).
+  const double expected = weight + w.mass(b) * (w.velocity(b).z() - v0) / (n * w.dt());
+  std::printf("bullet: resting sphere, mean contact force %.6g N, weight %.6g N, drift %.3g m\n",
+              sum / n, weight, w.position(b).z() - z0);
+  EXPECT_NEAR(sum / n, expected, 1e-3 * weight);
+  EXPECT_NEAR(sum / n, weight, 0.01 * weight);
 }
 
 }  // namespace
