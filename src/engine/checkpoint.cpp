@@ -203,7 +203,7 @@ void World::save_checkpoint(const std::filesystem::path& path) const {
     o.u(active_keys_.size());
     for (std::size_t c = 0; c < active_keys_.size(); ++c) {
       const ContactKey& k = active_keys_[c];
-      const law::ContactHistory& h = active_hist_[c];
+      const law::ContactHistory& h = hist_pool_[active_slot_[c]];
       o.u((std::uint64_t{k.body_a} << 32) | k.child_a);
       o.u((std::uint64_t{k.body_b} << 32) | k.child_b);
       history_fields([&](double v) { o.d(v); }, h);
@@ -246,7 +246,9 @@ void World::load_checkpoint(const std::filesystem::path& path) {
     t_[b] = in.v3();
   }
   active_keys_.clear();
-  active_hist_.clear();
+  active_slot_.clear();
+  hist_pool_.clear();
+  free_slots_.clear();
   const std::uint64_t n = in.u();
   for (std::uint64_t c = 0; c < n; ++c) {
     const std::uint64_t a = in.u(), b = in.u();
@@ -256,7 +258,8 @@ void World::load_checkpoint(const std::filesystem::path& path) {
     history_fields([&](double& v) { v = in.d(); }, h);
     h.steps = static_cast<std::uint32_t>(in.u());
     h.branch = static_cast<law::Branch>(in.u());
-    active_hist_.push_back(h);
+    active_slot_.push_back(static_cast<std::uint32_t>(hist_pool_.size()));
+    hist_pool_.push_back(h);
   }
   // The neighbour list is rebuilt at the next step: any list holding every pair within the
   // skin gives the same contacts, so the continuation stays bit-identical.

@@ -141,6 +141,8 @@ void World::rebuild_candidates() {
   block_raw_.resize(blocks);
   block_offset_.resize(blocks + 1);
   block_ended_.resize(blocks);
+  block_freed_.resize(blocks);
+  block_born_.resize(blocks);
   build_sphere_pos_ = sphere_pos_;
   build_wall_pose_.resize(walls_.size());
   for (std::size_t w = 0; w < walls_.size(); ++w)
@@ -279,7 +281,11 @@ law::ContactResult World::evaluate(const RawContact& c, law::ContactHistory& h) 
 
 void World::contact_block(std::size_t blk) {
   std::vector<law::EnergyStep>& ended = block_ended_[blk];
+  std::vector<std::uint32_t>& freed = block_freed_[blk];
+  std::vector<Born>& born = block_born_[blk];
   ended.clear();
+  freed.clear();
+  born.clear();
   const std::size_t ncand = candidates_.size();
   const std::size_t c0 = std::min(ncand, blk * kBlock), c1 = std::min(ncand, (blk + 1) * kBlock);
   const std::uint32_t off = block_offset_[blk];
@@ -302,7 +308,7 @@ void World::contact_block(std::size_t blk) {
   const auto finish = [&](std::size_t j) {
     // A contact of the last step not in contact now has ended: close its books.
     const ContactKey& key = active_keys_[j];
-    const law::ContactHistory& h = active_hist_[j];
+    const law::ContactHistory& h = hist_pool_[active_slot_[j]];
     const int tb = key.is_wall() ? walls_[key.wall()].type : type_[key.body_b];
     // The step that ended it moved the bodies by their current (half-step) velocities.
     law::ContactGeometry last;
@@ -312,6 +318,7 @@ void World::contact_block(std::size_t blk) {
     if (!key.is_wall()) last.omega_j = w_[key.body_b];
     last.dt = config_.dt;
     ended.push_back(law::finish_contact(laws_[pair_index(type_[key.body_a], tb)], h, &last));
+    freed.push_back(active_slot_[j]);
   };
   const std::vector<RawContact>& raw = block_raw_[blk];
   std::size_t j = j0;
@@ -319,11 +326,19 @@ void World::contact_block(std::size_t blk) {
     const RawContact& c = raw[k];
     const std::size_t i = off + k;
     while (j < j1 && active_keys_[j] < c.key) finish(j++);
-    law::ContactHistory h;
-    if (j < j1 && active_keys_[j] == c.key) h = active_hist_[j++];
-    const law::ContactResult r = evaluate(c, h);
-    h.last_point = c.point;
-    next_hist_[i] = h;
+    law::ContactResult r;
+    if (j < j1 && active_keys_[j] == c.key) {  // a contact that persists: history in place
+      const std::uint32_t slot = active_slot_[j++];
+      law::ContactHistory& h = hist_pool_[slot];
+      r = evaluate(c, h);
+      h.last_point = c.point;
+      next_slot_[i] = slot;
+    } else {  // a new contact: its history gets a slot after the loop, on one thread
+      born.push_back({static_cast<std::uint32_t>(i), law::ContactHistory{}});
+      law::ContactHistory& h = born.back().history;
+      r = evaluate(c, h);
+      h.last_point = c.point;
+    }
     next_keys_[i] = c.key;
     ContactForce& out = forces_[i];
     out.force = r.force;
@@ -438,7 +453,7 @@ void World::advance(bool integrate) {
             block_offset_[blk] + static_cast<std::uint32_t>(block_raw_[blk].size());
       nc = block_offset_[block_raw_.size()];
       cand_first_[candidates_.size()] = static_cast<std::uint32_t>(nc);
-      next_hist_.resize(nc);
+      next_slot_.resize(nc);
       next_keys_.resize(nc);
       forces_.resize(nc);
       energies_.resize(nc);
@@ -474,6 +489,24 @@ void World::advance(bool integrate) {
       tally_.stored_normal = stored_n;
       tally_.stored_tangential = stored_t;
       tally_.stored_rolling = stored_r;
+      // History slots: those of the ended contacts are freed, the new contacts take them
+      // (any slot serves: a slot only says where a history lives, not what it holds).
+      for (const std::vector<std::uint32_t>& freed : block_freed_)
+        free_slots_.insert(free_slots_.end(), freed.begin(), freed.end());
+      for (std::vector<Born>& born : block_born_) {
+        for (Born& n : born) {
+          std::uint32_t slot;
+          if (!free_slots_.empty()) {
+            slot = free_slots_.back();
+            free_slots_.pop_back();
+            hist_pool_[slot] = n.history;
+          } else {
+            slot = static_cast<std::uint32_t>(hist_pool_.size());
+            hist_pool_.push_back(n.history);
+          }
+          next_slot_[n.contact] = slot;
+        }
+      }
       for (const std::vector<law::EnergyStep>& ended : block_ended_) {
         for (const law::EnergyStep& e : ended) {
           tally_.hysteresis += e.hysteresis;
@@ -519,7 +552,7 @@ void World::advance(bool integrate) {
   }
   contact_count_ = nc;
   active_keys_.swap(next_keys_);
-  active_hist_.swap(next_hist_);
+  active_slot_.swap(next_slot_);
 }
 
 }  // namespace seedsim

@@ -344,17 +344,25 @@ class World {
   int threads_ = 1;
   bool candidates_valid_ = false;
   std::int64_t rebuilds_ = 0;
-  // Contacts in contact, sorted by key, with their history (no hashing per step: each block
-  // of candidates merges its sorted contacts with the last step's in its key range).
+  // Contacts in contact, sorted by key, with the slot of their history in a stable pool (no
+  // hashing per step: each block of candidates merges its sorted contacts with the last
+  // step's in its key range; a history is updated in place, never copied from table to table).
   std::vector<ContactKey> active_keys_, next_keys_;
-  std::vector<law::ContactHistory> active_hist_;
-  std::vector<law::ContactHistory> next_hist_;
+  std::vector<std::uint32_t> active_slot_, next_slot_;
+  std::vector<law::ContactHistory> hist_pool_;
+  std::vector<std::uint32_t> free_slots_;
+  struct Born {
+    std::uint32_t contact;
+    law::ContactHistory history;
+  };
   // Fixed blocks of kBlock candidates (independent of the thread count): their contacts, the
   // index of their first contact in this step's list, and the books of the contacts that
   // ended in their key range.
   std::vector<std::vector<RawContact>> block_raw_;
   std::vector<std::uint32_t> block_offset_;
   std::vector<std::vector<law::EnergyStep>> block_ended_;  ///< contacts ended, key order
+  std::vector<std::vector<std::uint32_t>> block_freed_;    ///< their history slots
+  std::vector<std::vector<Born>> block_born_;              ///< contacts new this step
   std::vector<ContactEnergy> energies_;
   std::vector<Extent> extents_;
   std::vector<ContactForce> forces_;
