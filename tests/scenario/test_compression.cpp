@@ -1,18 +1,29 @@
-// compression (texture analyser) on the ci preset: regression against stored values, adhesion
-// that grows with the seed-soil surface energy, none under Hertz-Mindlin or Bullet's contacts.
+// compression (texture analyser) on the ci preset: regression against stored values, the
+// stroke counted from the trigger force, adhesion that grows with the seed-soil surface
+// energy, none under Hertz-Mindlin or Bullet's contacts, Bullet's probe force measured.
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
+#include <string>
 
+#include "common/error.h"
 #include "compression.h"
 
 namespace seedsim::scenario {
 namespace {
 
-// Stored ci values (see CiPresetMatchesStoredValues).
-constexpr double PEAK_N = 0.563978, PULL_N = -0.0120265, WORK_J = 0.000372505;
+// Stored ci values (see CiPresetMatchesStoredValues). They moved when the stroke began to be
+// counted from the trigger force (9.81e-4 N, reached 5.4 um of travel after the first seed
+// contact on the ci bed) instead of from the first contact: the probe now turns 1.45 mm past
+// the trigger (1.4554 mm past the first contact; before, the deepest step was 1.454 mm past
+// it), and the loop's work is integrated from the trigger point, as a texture analyser
+// records. Peak unchanged to 1e-6 N; pull-off -0.011609 N (was -0.012027, 3.5 % smaller: the
+// pull-off is the sum of 14 tensile contacts, each sensitive to where the stroke turned);
+// work 0.2 % smaller.
+constexpr double PEAK_N = 0.563978, PULL_N = -0.0116091, WORK_J = 0.000371789;
 
 CompressionResult run(const std::string& tag, const std::string& contacts,
                       std::vector<std::string> sets = {}) {
@@ -42,7 +53,18 @@ TEST(Compression, CiPresetMatchesStoredValues) {
   EXPECT_NEAR(num(r, "peak_force_N"), PEAK_N, 0.02 * PEAK_N);
   EXPECT_NEAR(num(r, "pull_off_force_N"), PULL_N, 0.05 * std::abs(PULL_N));
   EXPECT_NEAR(num(r, "hysteresis_work_J"), WORK_J, 0.02 * WORK_J);
-  EXPECT_NEAR(num(r, "max_depth_reached_mm"), 1.45, 0.02);
+  // The stroke is counted from the trigger point: the probe turns exactly max_depth_mm past
+  // it, so the deepest step lies within one step's travel (v dt) under the set depth.
+  const double step_mm = num(r, "probe_speed_mm_s") * num(r, "time_step_s");
+  EXPECT_LE(num(r, "max_depth_reached_mm"), 1.45 + 1e-9);
+  EXPECT_GE(num(r, "max_depth_reached_mm"), 1.45 - step_mm - 1e-9);
+  // The trigger came after the first seed contact, and the curve starts there at (0, 0).
+  EXPECT_GE(num(r, "first_contact_to_trigger_mm"), 0.0);
+  EXPECT_GT(num(r, "trigger_displacement_mm"), 0.0);
+  ASSERT_FALSE(r.curve.empty());
+  EXPECT_EQ(r.curve.front().time, 0.0);
+  EXPECT_EQ(r.curve.front().displacement, 0.0);
+  EXPECT_GE(r.curve.front().force, num(r, "trigger_force_N"));
   EXPECT_TRUE(r.summary["inertia_ok"].get<bool>()) << "the 20x faster probe must stay quasi-static";
   EXPECT_LT(num(r, "inertia_ratio"), 0.05);
   // Physics: the seed is pushed (peak > seed weight), pulled back on withdrawal, and the cycle
@@ -80,12 +102,49 @@ TEST(Compression, NoPullOffWithoutAdhesiveLaws) {
               num(hm, "pull_off_force_N"));
   EXPECT_EQ(num(hm, "pull_off_force_N"), 0.0);
   EXPECT_GT(num(hm, "peak_force_N"), 0.0);  // it did press into the soil
+}
+
+// The trigger force is what starts the stroke; one the bed cannot give within the search is
+// refused with the key and where it was set, not run to the floor.
+TEST(Compression, UnreachableTriggerIsAnErrorNamingTheKey) {
+  try {
+    run("trigger", "eepa", {"compression.trigger_force_N=100"});
+    FAIL() << "a 100 N trigger on the ci bed must be refused";
+  } catch (const ParameterError& e) {
+    const std::string what = e.what();
+    std::printf("%s\n", e.what());
+    EXPECT_NE(what.find("compression.trigger_force_N"), std::string::npos) << what;
+    EXPECT_NE(what.find("--set"), std::string::npos) << what;  // where the value came from
+    EXPECT_NE(what.find("compression.trigger_search_mm"), std::string::npos) << what;
+  }
+}
+
+// Bullet's contacts: the probe force is the sum of the solver's contact impulses on the seed
+// over the step (contact_force.h; the sum itself is checked against a resting sphere's weight
+// in test_scenario_common). What it measures here is not a compression: Bullet's position
+// correction blows the bed (settled under our laws, with its overlaps) apart in the first
+// milliseconds, and what meets the seed are soil particles thrown up (scenarios/README.md,
+// compression under Bullet). What must hold whatever the bed does: a Bullet contact cannot
+// pull, so any negative probe force comes from particles pushing on the seed from above, with
+// no contact of the seed in tension; and something did push on the seed.
+TEST(Compression, BulletProbeForceIsMeasuredAndNoContactPulls) {
   // Bullet's contacts are slow (5x); a shallower stroke keeps the test short.
   const CompressionResult bt = run(
       "bullet", "bullet", {"compression.max_depth_mm=0.5", "compression.withdraw_extra_mm=0.2"});
-  std::printf("bullet: pull-off %.5g N, force measured %d\n", num(bt, "pull_off_force_N"),
-              bt.summary["force_measured"].get<bool>());
-  EXPECT_EQ(num(bt, "pull_off_force_N"), 0.0);
+  std::printf(
+      "bullet: peak %.5g N from %d contacts (overlap max %.3g um), least force on "
+      "withdrawal %.5g N with %d contacts of which %d in tension\n",
+      num(bt, "peak_force_N"), bt.summary["seed_contacts_at_peak"].get<int>(),
+      num(bt, "seed_overlap_max_at_peak_um"), num(bt, "min_withdrawal_force_N"),
+      bt.summary["seed_contacts_at_pull_off"].get<int>(),
+      bt.summary["seed_tensile_contacts_at_pull_off"].get<int>());
+  EXPECT_GE(num(bt, "peak_force_N"), num(bt, "trigger_force_N"));  // it triggered: measured
+  EXPECT_EQ(bt.summary["seed_tensile_contacts_at_pull_off"].get<int>(), 0);
+  EXPECT_GE(num(bt, "seed_contact_min_force_at_pull_off_N"), 0.0);
+  // Under our laws the same summary names the tensile contacts that hold the seed back.
+  const CompressionResult ee = run("eepa-ref", "eepa");
+  EXPECT_GT(ee.summary["seed_tensile_contacts_at_pull_off"].get<int>(), 0);
+  EXPECT_LT(num(ee, "seed_contact_min_force_at_pull_off_N"), 0.0);
 }
 
 }  // namespace
