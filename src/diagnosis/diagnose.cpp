@@ -267,6 +267,7 @@ Fit fit_model(const FeatureSet& fs, const Model& m, const DiagnoseOptions& o,
     fit.value.push_back(from_u(info[i], u));
     fit.ci_lo.push_back(from_u(info[i], u - 1.96 * se));
     fit.ci_hi.push_back(from_u(info[i], u + 1.96 * se));
+    fit.profiled.push_back(false);
   }
   fit.evaluations = fs.evaluations - evals0;
   return fit;
@@ -604,6 +605,54 @@ Diagnosis diagnose(FeatureSet fs, const Model& initial, const DiagnoseOptions& o
       }
       const double u_phi = to_u(m.parameter, rf.phi);
       rf.pinned = u_phi > 0.99;
+      rf.wald_lo = rf.phi_lo;
+      rf.wald_hi = rf.phi_hi;
+      // Profile-likelihood interval of phi (criterion e), for a refit whose likelihood ratio
+      // could pass (an unadjusted p below alpha; Holm only raises it): chi^2 minimised over the
+      // other parameters at phi fixed, in phi's normalised coordinate, each profile point a
+      // short refit warm-started from the refit's optimum.
+      if (rf.p < o.alpha && !rf.pinned) {
+        Model fixed = mj;
+        fixed.on.erase(std::find(fixed.on.begin(), fixed.on.end(), c.name));
+        DiagnoseOptions po = o;
+        po.starts = 1;
+        po.max_evaluations = 300;
+        po.progress = nullptr;
+        // The chi^2 surface is rugged where a bounce appears or vanishes, and a short refit may
+        // miss the profile's minimum, so the points are memoised and the search is repeated
+        // with the lowest chi^2 any profile point found as the minimum.
+        std::map<double, double> memo;
+        auto profile = [&](double u) {
+          const auto it = memo.find(u);
+          if (it != memo.end()) return it->second;
+          ModelParams at = rf.fit.model.params;
+          at.*(m.parameter.field) = from_u(m.parameter, u);
+          fixed.params = at;
+          const double v = std::min(fit_model(F, fixed, po, &at).chi2, 1e300);
+          memo[u] = v;
+          return v;
+        };
+        const double u_lo_wald = to_u(m.parameter, std::max(rf.wald_lo, m.parameter.lower));
+        const double step = std::max(0.5 * (u_phi - u_lo_wald), 0.005);
+        double chi2_min = rf.fit.chi2;
+        ProfileInterval pi;
+        for (int pass = 0; pass < 3; ++pass) {
+          pi = profile_interval(profile, u_phi, chi2_min, 0.0, 1.0, step, 3.841458820694124, 0.002);
+          double lowest = chi2_min;
+          for (const auto& [u, v] : memo) lowest = std::min(lowest, v);
+          if (!(lowest < chi2_min - 1e-6)) break;
+          chi2_min = lowest;
+        }
+        rf.phi_lo = from_u(m.parameter, pi.lo);
+        rf.phi_hi = from_u(m.parameter, pi.hi);
+        rf.profiled = true;
+        const std::size_t last_i = static_cast<std::size_t>(
+            std::find(rf.fit.free.begin(), rf.fit.free.end(), m.parameter.name) -
+            rf.fit.free.begin());
+        rf.fit.ci_lo[last_i] = rf.phi_lo;
+        rf.fit.ci_hi[last_i] = rf.phi_hi;
+        rf.fit.profiled[last_i] = true;
+      }
       progress(o, "  refit with " + c.name + ": " + m.parameter.name + " = " + fmt(rf.phi) + " " +
                       m.parameter.unit + ", 2 dlogL = " + fmt(rf.lrt) + ", held-out gain " +
                       fmt(rf.holdout_gain));

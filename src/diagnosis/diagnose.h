@@ -47,7 +47,8 @@ struct DiagnoseOptions {
 struct Fit {
   Model model;
   std::vector<std::string> free;            ///< fitted parameter names
-  std::vector<double> value, ci_lo, ci_hi;  ///< per free parameter (Wald, 95 %)
+  std::vector<double> value, ci_lo, ci_hi;  ///< per free parameter, 95 %: Wald unless profiled
+  std::vector<bool> profiled;               ///< per free parameter: a profile-likelihood interval
   std::vector<double> sim;                  ///< simulated features
   double chi2 = 0;                          ///< fitted features
   double chi2_holdout = 0;                  ///< held-out features
@@ -99,7 +100,9 @@ struct Candidate {
 struct Refit {
   std::string name;
   Fit fit;
-  double phi = 0, phi_lo = 0, phi_hi = 0;
+  double phi = 0, phi_lo = 0, phi_hi = 0;  ///< value and 95 % interval (profile when profiled)
+  double wald_lo = 0, wald_hi = 0;         ///< the Wald interval, for comparison
+  bool profiled = false;  ///< profile-likelihood interval computed (refits whose p < alpha)
   double lrt = 0, p = 1, p_holm = 1;
   double d_aicc = 0, d_bic = 0;
   double holdout_gain = 0, holdout_lo = 0, holdout_hi = 0;  ///< chi2 base - chi2 new, 95 % CI
@@ -160,6 +163,13 @@ struct Diagnosis {
   std::vector<std::string> concealment;  ///< sentences: where a mechanism hides, what reveals it
   std::string verdict;
   FullCheck full;  ///< filled by check_with_full_scenarios (full_scenario.h)
+  /// Set when this diagnosis ran on features corrected for the reduced model's discrepancy
+  /// from the full scenarios (corrected_for_full_scenarios): the correction per feature and
+  /// the verdict and full-scenario check of the uncorrected diagnosis.
+  bool corrected = false;
+  std::vector<double> correction;
+  std::string uncorrected_verdict;
+  FullCheck uncorrected_full;
   DiagnoseOptions options;
   double seconds = 0;
 };

@@ -50,6 +50,11 @@ int main(int argc, char** argv) {
   app.add_option("--jobs", runner.jobs, "--full: scenario runs at a time")->capture_default_str();
   app.add_option("--work", work, "--full: folder of the scenario runs (default <out>/full)");
   app.add_option("--cache-dir", cache, "--full: soil bed cache (default: the scenarios')");
+  bool correct = true;
+  app.add_flag("--correct,!--no-correct", correct,
+               "--full: when the reduced model is not faithful to the full scenarios at the "
+               "baseline fit, diagnose again on features corrected for the discrepancy "
+               "(default on)");
   CLI11_PARSE(app, argc, argv);
   try {
     std::filesystem::path rec_dir(recordings);
@@ -79,9 +84,34 @@ int main(int argc, char** argv) {
       runner.work =
           work.empty() ? std::filesystem::path(out) / "full" : std::filesystem::path(work);
       runner.progress = opt.progress;
+      const std::filesystem::path work0 = runner.work;
+      runner.work = work0 / "reduced";
       diag::check_with_full_scenarios(d, runner);
+      bool all_faithful = true;
+      for (const diag::FullKindFit& k : d.full.baseline.kinds)
+        all_faithful = all_faithful && diag::faithful(k);
+      if (!all_faithful && correct) {
+        if (opt.progress)
+          opt.progress(
+              "the reduced model is not faithful to the full scenarios at the baseline "
+              "fit: diagnosing again with the features corrected for the discrepancy");
+        std::vector<double> delta;
+        diag::FeatureSet fc = diag::corrected_for_full_scenarios(d, &delta);
+        diag::Diagnosis d2 = diag::diagnose(std::move(fc), model, opt);
+        runner.work = work0 / "corrected";
+        diag::check_with_full_scenarios(d2, runner, &d.features, &delta);
+        d2.corrected = true;
+        d2.correction = delta;
+        d2.uncorrected_verdict = d.verdict;
+        d2.uncorrected_full = d.full;
+        d = std::move(d2);
+      }
     }
     diag::write_report(d, out);
+    if (d.corrected)
+      std::cout << "reduced model alone (not faithful to the full scenarios): "
+                << d.uncorrected_verdict << "\n  " << d.uncorrected_full.sentence
+                << "\ncorrected for the full scenarios: ";
     std::cout << d.verdict << "\n";
     for (const std::string& s : d.concealment) std::cout << "  " << s << "\n";
     if (d.full.done) std::cout << "  " << d.full.sentence << "\n";

@@ -561,6 +561,7 @@ std::vector<double> features_from_recordings(const FeatureSet& fs,
   std::vector<double> out(fs.features.size(), kNaN);
   for (std::size_t ci = 0; ci < fs.conditions.size(); ++ci) {
     const Condition& c = fs.conditions[ci];
+    if (!per_condition[ci]) continue;  // no simulation of this condition: its features stay NaN
     const Recording& r = *per_condition[ci];
     double* o = out.data() + c.first_feature;
     if (r.kind != c.kind)

@@ -80,7 +80,8 @@ std::vector<double> simulate_trace(const FeatureSet& fs, const Condition& c, con
 /// runs at the conditions), by the same extractors as the observed ones: compression at the
 /// depth levels (no offset: a simulation has none), drop with the condition's flight threshold,
 /// slide the mean of the simulated trials. A bounce the simulation does not show is 0 and a drop
-/// whose phases cannot be found gives NaN features, as in FeatureSet::simulate.
+/// whose phases cannot be found gives NaN features, as in FeatureSet::simulate; so does a null
+/// entry (a failed simulation).
 std::vector<double> features_from_recordings(const FeatureSet& fs,
                                              const std::vector<const Recording*>& per_condition);
 

@@ -57,7 +57,8 @@ std::string set_number(const std::string& key, double v) {
 }  // namespace
 
 std::vector<RecordingSet> run_scenarios(const ScenarioRunner& r,
-                                        const std::vector<ScenarioRun>& runs) {
+                                        const std::vector<ScenarioRun>& runs,
+                                        std::vector<std::string>* failures) {
   std::vector<RecordingSet> out(runs.size());
   std::vector<std::string> errors(runs.size());
   std::atomic<std::size_t> next{0};
@@ -102,6 +103,10 @@ std::vector<RecordingSet> run_scenarios(const ScenarioRunner& r,
   const int n = std::max(1, std::min<int>(r.jobs, static_cast<int>(runs.size())));
   for (int k = 0; k < n; ++k) pool.emplace_back(worker);
   for (auto& t : pool) t.join();
+  if (failures) {
+    *failures = errors;
+    return out;
+  }
   for (const std::string& e : errors)
     if (!e.empty()) throw std::runtime_error(e);
   return out;
@@ -209,7 +214,9 @@ FullSide full_side(const FeatureSet& fs, const std::vector<double>& sim,
   return s;
 }
 
-void check_with_full_scenarios(Diagnosis& d, const ScenarioRunner& r) {
+void check_with_full_scenarios(Diagnosis& d, const ScenarioRunner& r, const FeatureSet* original,
+                               const std::vector<double>* delta) {
+  const FeatureSet& compare = original ? *original : d.features;
   const auto t0 = std::chrono::steady_clock::now();
   FullCheck& c = d.full;
   c = FullCheck{};
@@ -223,18 +230,22 @@ void check_with_full_scenarios(Diagnosis& d, const ScenarioRunner& r) {
   if (!d.accepted.empty())
     for (ScenarioRun& x : condition_runs(d.features, fin.model.params, "final"))
       runs.push_back(std::move(x));
-  const std::vector<RecordingSet> sims = run_scenarios(r, runs);
+  std::vector<std::string> failed;
+  const std::vector<RecordingSet> sims = run_scenarios(r, runs, &failed);
   c.runs = static_cast<int>(runs.size());
+  for (const std::string& f : failed)
+    if (!f.empty()) c.notes.push_back(f.substr(0, f.find('\n')) + ": its features are missing");
   auto side = [&](std::size_t first, const Fit& f, FullSide& out) {
     std::vector<const Recording*> per;
     for (std::size_t i = 0; i < n_base; ++i) {
       const RecordingSet& s = sims[first + i];
-      if (s.recordings.empty())
-        throw std::runtime_error("full scenario run '" + runs[first + i].tag +
-                                 "' wrote no recording");
-      per.push_back(&s.recordings.front());
+      per.push_back(s.recordings.empty() ? nullptr : &s.recordings.front());
     }
-    out = full_side(d.features, features_from_recordings(d.features, per), f.sim);
+    std::vector<double> reduced = f.sim;
+    if (delta)
+      for (std::size_t i = 0; i < reduced.size() && i < delta->size(); ++i)
+        reduced[i] += (*delta)[i];
+    out = full_side(compare, features_from_recordings(d.features, per), reduced);
     out.overrides = scenario_overrides(f.model.params);
     for (const FullKindFit& k : out.kinds)
       if (k.n_missing > 0)
@@ -267,6 +278,34 @@ void check_with_full_scenarios(Diagnosis& d, const ScenarioRunner& r) {
                                                               "confirmed)"));
   c.done = true;
   c.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+bool faithful(const FullKindFit& k) {
+  const double n = std::max(k.n_fit, 1);
+  return k.chi2_full_vs_reduced < n + 3.0 * std::sqrt(2.0 * n);
+}
+
+FeatureSet corrected_for_full_scenarios(const Diagnosis& d, std::vector<double>* delta) {
+  if (!d.full.done) throw std::logic_error("corrected_for_full_scenarios: no full check");
+  FeatureSet fs = d.features;
+  const std::vector<double>& full = d.full.baseline.sim;
+  const std::vector<double>& red = d.rounds.front().base.sim;
+  std::vector<double> dl(fs.features.size(), 0.0);
+  for (std::size_t i = 0; i < fs.features.size(); ++i) {
+    Feature& f = fs.features[i];
+    if (!std::isfinite(full[i]) || !std::isfinite(red[i])) continue;
+    dl[i] = full[i] - red[i];
+    f.observed -= dl[i];
+    f.observed_holdout -= dl[i];
+    f.sigma = std::hypot(f.sigma, f.sigma_single);
+    if (f.n_holdout > 0) f.sigma_holdout = std::hypot(f.sigma_holdout, f.sigma_single);
+    f.sigma_single = std::hypot(f.sigma_single, f.sigma_single);
+  }
+  fs.notes.push_back(
+      "features corrected for the reduced model's discrepancy from the full scenarios at the "
+      "baseline fit (observed - (full - reduced)); sigmas include one replicate's scatter");
+  if (delta) *delta = dl;
+  return fs;
 }
 
 }  // namespace seedsim::diag

@@ -43,9 +43,12 @@ struct ScenarioRun {
 };
 
 /// Runs them, `jobs` at a time, and returns each run's recording set (in the order given).
-/// Throws std::runtime_error naming the run, its exit status and its log on a failed run.
+/// A failed run (exit status, unreadable recording) throws std::runtime_error naming the run,
+/// its status and its log, unless `failures` is given: then its set stays empty and the
+/// message goes to (*failures)[i] (empty for a run that succeeded).
 std::vector<RecordingSet> run_scenarios(const ScenarioRunner& r,
-                                        const std::vector<ScenarioRun>& runs);
+                                        const std::vector<ScenarioRun>& runs,
+                                        std::vector<std::string>* failures = nullptr);
 
 /// seed_soil.* overrides for the parameters the two models share (see the top of this file).
 std::vector<std::string> scenario_overrides(const ModelParams& p);
@@ -71,6 +74,27 @@ FullSide full_side(const FeatureSet& fs, const std::vector<double>& sim,
 /// Runs the full scenarios at the recordings' conditions with the baseline fit and the final
 /// parameters of `d` and fills d.full: chi^2 of the same features per kind, fitted and held
 /// out, before and after, and the reduced model's distance from the full scenarios.
-void check_with_full_scenarios(Diagnosis& d, const ScenarioRunner& r);
+/// For a diagnosis of corrected features (corrected_for_full_scenarios), `original` is the
+/// uncorrected feature set the full runs are compared with and `delta` the correction, added
+/// to the reduced model's features (the corrected reduced model's prediction of the full one).
+void check_with_full_scenarios(Diagnosis& d, const ScenarioRunner& r,
+                               const FeatureSet* original = nullptr,
+                               const std::vector<double>* delta = nullptr);
+
+/// The reduced model is faithful for a kind when the full scenario and the reduced model at the
+/// same (baseline) parameters differ by less than the features' own noise: chi^2 between them
+/// below its number of features plus three standard deviations (n + 3 sqrt(2 n)).
+bool faithful(const FullKindFit& k);
+
+/// Output correction for an unfaithful reduced model (a point estimate of the model
+/// discrepancy, diagnosis.md "model-discrepancy methods"): every observed feature (fitted and
+/// held out) minus delta = full-scenario feature - reduced-model feature at the baseline fit of
+/// `d` (d.full must be done). Refitting the reduced model to the corrected features reproduces
+/// the full scenario's residual at the baseline, and the reduced model is then needed only for
+/// how the features change with the parameters. One full run is one draw of the replicate
+/// scatter (bed packing, orientation), so each corrected feature's sigma gains the scatter of
+/// one replicate: sigma^2 + sigma_single^2. `delta` receives the correction (0 where the full
+/// scenario gave no value).
+FeatureSet corrected_for_full_scenarios(const Diagnosis& d, std::vector<double>* delta = nullptr);
 
 }  // namespace seedsim::diag

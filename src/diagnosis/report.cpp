@@ -67,12 +67,14 @@ nlohmann::json to_json(const Diagnosis& d) {
     const Mechanism& m = mechanism(name);
     for (std::size_t k = 0; k < d.final_fit.free.size(); ++k)
       if (d.final_fit.free[k] == m.parameter.name)
-        j["accepted"].push_back({{"mechanism", name},
-                                 {"parameter", m.parameter.name},
-                                 {"unit", m.parameter.unit},
-                                 {"value", d.final_fit.value[k]},
-                                 {"ci95", {d.final_fit.ci_lo[k], d.final_fit.ci_hi[k]}},
-                                 {"description", m.description}});
+        j["accepted"].push_back(
+            {{"mechanism", name},
+             {"parameter", m.parameter.name},
+             {"unit", m.parameter.unit},
+             {"value", d.final_fit.value[k]},
+             {"ci95", {d.final_fit.ci_lo[k], d.final_fit.ci_hi[k]}},
+             {"ci95_method", d.final_fit.profiled[k] ? "profile likelihood" : "Wald"},
+             {"description", m.description}});
   }
   j["concealment"] = d.concealment;
   j["located_mismatches"] = nlohmann::json::array();
@@ -81,6 +83,10 @@ nlohmann::json to_json(const Diagnosis& d) {
   j["baseline"] = fit_json(d.rounds.front().base);
   j["final"] = fit_json(d.final_fit);
   j["final_phases"] = phases_json(d.final_phases);
+  if (d.corrected)
+    j["corrected_for_full_scenarios"] = {{"uncorrected_verdict", d.uncorrected_verdict},
+                                         {"uncorrected_full_scenario", d.uncorrected_full.sentence},
+                                         {"correction", d.correction}};
   if (d.full.done) {
     auto side = [](const FullSide& s) {
       nlohmann::json k = nlohmann::json::array();
@@ -147,6 +153,8 @@ nlohmann::json to_json(const Diagnosis& d) {
       rf.push_back({{"mechanism", x.name},
                     {"value", x.phi},
                     {"ci95", {x.phi_lo, x.phi_hi}},
+                    {"ci95_method", x.profiled ? "profile likelihood" : "Wald"},
+                    {"wald_ci95", {x.wald_lo, x.wald_hi}},
                     {"lrt", x.lrt},
                     {"p_chibar2", x.p},
                     {"p_holm", x.p_holm},
@@ -381,8 +389,10 @@ void write_report(const Diagnosis& d, const std::filesystem::path& dir) {
       << ", " << f3(f.ci_hi[k]) << "] | "
       << (std::isfinite(bv) ? f3(f.value[k] - bv) : std::string("added")) << " |\n";
   }
-  m << "\nIntervals are Wald intervals from the Gauss-Newton Fisher information in the "
-       "normalised parameters (condition number "
+  m << "\nIntervals of the accepted mechanisms' parameters are profile-likelihood intervals "
+       "(chi2 within 3.84 of its minimum with the other parameters refitted; they may be "
+       "asymmetric and end at a range limit); the others are Wald intervals from the "
+       "Gauss-Newton Fisher information in the normalised parameters (condition number "
     << f3(b.condition_number) << " before, " << f3(f.condition_number) << " after).\n";
   m << "\n## Fit before and after\n\n| | baseline | final |\n|---|---|---|\n"
     << "| fitted features: chi2 (n) | " << f3(b.chi2) << " (" << b.n_fit << ") | " << f3(f.chi2)

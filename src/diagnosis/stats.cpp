@@ -50,4 +50,42 @@ double bic(double minus2_log_l, int k, double n) {
   return minus2_log_l + k * std::log(n);
 }
 
+ProfileInterval profile_interval(const std::function<double(double)>& profile, double best,
+                                 double chi2_min, double lower, double upper, double step,
+                                 double level, double tol) {
+  ProfileInterval out;
+  const double target = chi2_min + level;
+  auto side = [&](double dir, double bound, double& end, bool& at_bound) {
+    double inside = best;  // profile <= target here
+    double d = std::max(step, tol);
+    for (;;) {
+      const double x = best + dir * d;
+      if (dir * (x - bound) >= 0) {
+        ++out.evaluations;
+        if (profile(bound) <= target) {
+          end = bound;
+          at_bound = true;
+          return;
+        }
+        d = dir * (bound - best);
+        break;
+      }
+      ++out.evaluations;
+      if (profile(x) > target) break;
+      inside = x;
+      d *= 2.0;
+    }
+    double outside = best + dir * d;  // profile > target here
+    while (std::abs(outside - inside) > tol) {
+      const double mid = 0.5 * (inside + outside);
+      ++out.evaluations;
+      (profile(mid) <= target ? inside : outside) = mid;
+    }
+    end = 0.5 * (inside + outside);
+  };
+  side(-1.0, lower, out.lo, out.lo_at_bound);
+  side(+1.0, upper, out.hi, out.hi_at_bound);
+  return out;
+}
+
 }  // namespace seedsim::diag

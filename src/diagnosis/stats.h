@@ -1,6 +1,7 @@
 #pragma once
 // The statistics the decisions rest on, each a small function with a hand-checked unit test
 // (diagnosis.md pitfall 6: formula bugs in reference code).
+#include <functional>
 #include <vector>
 
 namespace seedsim::diag {
@@ -20,5 +21,23 @@ std::vector<double> holm(const std::vector<double>& p);
 double aicc(double minus2_log_l, int k, double n);
 /// -2 log L + k ln n.
 double bic(double minus2_log_l, int k, double n);
+
+/// A profile-likelihood interval of one parameter (in a coordinate where the search runs, e.g.
+/// the normalised [0, 1] coordinate of the fit).
+struct ProfileInterval {
+  double lo = 0, hi = 0;
+  bool lo_at_bound = false, hi_at_bound = false;  ///< the profile never rose enough there
+  int evaluations = 0;                            ///< calls of the profile function
+};
+
+/// The set {x in [lower, upper]: profile(x) <= chi2_min + level} around the best x, with
+/// profile(x) the chi^2 minimised over the other parameters at x fixed (Venzon & Moolgavkar
+/// 1988; level = chi2_1 quantile, 3.841 for 95 %). Each side steps out from `step` (doubling)
+/// until the profile rises above the level or the bound is reached, then bisects to `tol`.
+/// Unlike a Wald interval it follows the chi^2 surface: asymmetric where the surface is, and cut
+/// by a bound where the data allow the bound.
+ProfileInterval profile_interval(const std::function<double(double)>& profile, double best,
+                                 double chi2_min, double lower, double upper, double step,
+                                 double level = 3.841458820694124, double tol = 1e-3);
 
 }  // namespace seedsim::diag

@@ -43,3 +43,44 @@ TEST(DiagnosisStats, InformationCriteriaByHand) {
   EXPECT_NEAR(bic(10.0, 2, 20.0), 10.0 + 2.0 * std::log(20.0), 1e-12);
   EXPECT_TRUE(std::isinf(aicc(10.0, 5, 6.0)));
 }
+
+TEST(DiagnosisStats, ProfileIntervalOfAQuadraticIsTheWaldInterval) {
+  // chi2(x) = chi2_min + ((x - 2) / 0.5)^2: the profile interval is 2 -+ 1.96 * 0.5, as Wald's
+  int calls = 0;
+  auto chi2 = [&calls](double x) {
+    ++calls;
+    return 7.0 + std::pow((x - 2.0) / 0.5, 2);
+  };
+  const ProfileInterval p =
+      profile_interval(chi2, 2.0, 7.0, -10.0, 10.0, 0.1, 3.841458820694124, 1e-6);
+  const double half = std::sqrt(3.841458820694124) * 0.5;  // 1.95996 * 0.5
+  EXPECT_NEAR(p.lo, 2.0 - half, 2e-6);
+  EXPECT_NEAR(p.hi, 2.0 + half, 2e-6);
+  EXPECT_FALSE(p.lo_at_bound);
+  EXPECT_FALSE(p.hi_at_bound);
+  EXPECT_EQ(p.evaluations, calls);
+}
+
+TEST(DiagnosisStats, ProfileIntervalNearABoundIsCutAndAsymmetric) {
+  // The same quadratic with a bound at 1.5, inside the Wald interval: the lower end is the
+  // bound (the data allow it), the upper end is unchanged.
+  auto chi2 = [](double x) { return std::pow((x - 2.0) / 0.5, 2); };
+  const ProfileInterval p =
+      profile_interval(chi2, 2.0, 0.0, 1.5, 10.0, 0.1, 3.841458820694124, 1e-6);
+  EXPECT_DOUBLE_EQ(p.lo, 1.5);
+  EXPECT_TRUE(p.lo_at_bound);
+  EXPECT_NEAR(p.hi, 2.0 + 1.959963984540054 * 0.5, 2e-6);
+  // A boundary optimum: phi = 0 best, chi2 = (phi / 0.1)^2 on [0, 1]: [0, 0.196]
+  auto at0 = [](double x) { return std::pow(x / 0.1, 2); };
+  const ProfileInterval q =
+      profile_interval(at0, 0.0, 0.0, 0.0, 1.0, 0.05, 3.841458820694124, 1e-6);
+  EXPECT_DOUBLE_EQ(q.lo, 0.0);
+  EXPECT_NEAR(q.hi, 0.1959963984540054, 2e-6);
+  // An asymmetric surface: chi2 = (ln x / 0.2)^2 around x = 1: [exp(-0.392), exp(+0.392)],
+  // 1 - 0.324 and 1 + 0.480, where a Wald interval in x would be symmetric.
+  auto logq = [](double x) { return std::pow(std::log(x) / 0.2, 2); };
+  const ProfileInterval r =
+      profile_interval(logq, 1.0, 0.0, 1e-3, 100.0, 0.05, 3.841458820694124, 1e-7);
+  EXPECT_NEAR(r.lo, std::exp(-0.2 * 1.959963984540054), 1e-6);
+  EXPECT_NEAR(r.hi, std::exp(0.2 * 1.959963984540054), 1e-6);
+}
