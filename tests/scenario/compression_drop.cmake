@@ -10,8 +10,10 @@ endif()
 if(TARGET seedsim_compression)
   seedsim_add_test(test_compression LABEL scenario
     SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/test_compression.cpp
-    LIBS seedsim_compression)
-  target_compile_definitions(test_compression PRIVATE SCEN_TEST_CACHE="${_scen_cache}")
+    LIBS seedsim_compression seedsim_io)
+  target_compile_definitions(test_compression PRIVATE SCEN_TEST_CACHE="${_scen_cache}"
+    COMPRESSION_EXE="$<TARGET_FILE:compression>")
+  add_dependencies(test_compression compression)
 endif()
 if(TARGET seedsim_drop)
   seedsim_add_test(test_drop LABEL scenario

@@ -2,15 +2,22 @@
 // stroke counted from the trigger force, adhesion that grows with the seed-soil surface
 // energy, none under Hertz-Mindlin or Bullet's contacts, Bullet's probe force measured.
 #include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
+#include <chrono>
 #include <cmath>
+#include <csignal>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 #include <string>
+#include <thread>
 
 #include "common/error.h"
 #include "compression.h"
+#include "io/trajectory_reader.h"
 
 namespace seedsim::scenario {
 namespace {
@@ -145,6 +152,49 @@ TEST(Compression, BulletProbeForceIsMeasuredAndNoContactPulls) {
   const CompressionResult ee = run("eepa-ref", "eepa");
   EXPECT_GT(ee.summary["seed_tensile_contacts_at_pull_off"].get<int>(), 0);
   EXPECT_LT(num(ee, "seed_contact_min_force_at_pull_off_N"), 0.0);
+}
+
+// The run is two worlds handed over by a checkpoint at the trigger step; interruptions and
+// --resume must still give the uninterrupted result, summary and frames alike. Interrupted
+// twice: 0.2 s after the first checkpoint (in the approach, on this machine) and, resumed, 2 s
+// later (in the stroke); wherever the signals land, the result must be the same.
+TEST(Compression, InterruptedRunResumesToTheSameResult) {
+  const CompressionResult ref = run("resume-ref", "eepa");
+  const auto dir = std::filesystem::temp_directory_path() / "seedsim-test-compression-resume";
+  std::filesystem::remove_all(dir);
+  const std::string base = std::string(COMPRESSION_EXE) + " --preset ci --quiet --cache-dir " +
+                           SCEN_TEST_CACHE + " --out " + dir.string();
+  for (int k = 0; k < 2; ++k) {
+    const pid_t pid = fork();
+    ASSERT_GE(pid, 0);
+    if (pid == 0) {
+      const std::string cmd =
+          base + " --checkpoint-every 0.2" + (k ? " --resume" : "") + " > /dev/null";
+      execl("/bin/sh", "sh", "-c", ("exec " + cmd).c_str(), static_cast<char*>(nullptr));
+      _exit(127);
+    }
+    while (!std::filesystem::exists(dir / "compression.ckpt"))
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    std::this_thread::sleep_for(std::chrono::milliseconds(k ? 2000 : 200));
+    kill(pid, SIGINT);
+    int status = 0;
+    waitpid(pid, &status, 0);
+    ASSERT_TRUE(WIFEXITED(status));
+    ASSERT_EQ(WEXITSTATUS(status), 130) << "the run finished before it was interrupted";
+  }
+  const int rc = std::system((base + " --resume > " + (dir / "resume.log").string()).c_str());
+  ASSERT_EQ(rc, 0);
+  std::ifstream in(dir / "compression_summary.json");
+  std::stringstream text;
+  text << in.rdbuf();
+  nlohmann::ordered_json resumed = nlohmann::ordered_json::parse(text.str());
+  EXPECT_EQ(resumed.dump(), ref.summary.dump()) << "a resumed run gives the same summary";
+  io::TrajectoryReader a(std::filesystem::temp_directory_path() /
+                         "seedsim-test-compression-resume-ref" / "compression.h5"),
+      b(dir / "compression.h5");
+  EXPECT_EQ(a.frame_count(), b.frame_count());
+  EXPECT_EQ(a.times(), b.times());
+  EXPECT_EQ(a.steps(), b.steps());
 }
 
 }  // namespace
