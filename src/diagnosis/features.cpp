@@ -9,6 +9,7 @@
 #include <stdexcept>
 
 #include "common/error.h"
+#include "diagnosis/stats.h"
 #include "io/csv.h"
 
 namespace seedsim::diag {
@@ -500,6 +501,18 @@ FeatureSet build_features(const RecordingSet& set_in, Holdout holdout) {
     std::vector<Feature> sub(fs.features.begin() + static_cast<long>(c.first_feature),
                              fs.features.end());
     assign_scatter(sub, reps, fs.notes);
+    // Replicates are shared by all features of a condition (a stiff replicate raises every
+    // loading force): their correlation, shrunk towards the diagonal, and the effective number
+    // of independent features it implies are reported. They are not used in the chi-square:
+    // whitening the residuals with it moved the concealed twins off (README, what is not done).
+    c.corr = shrunk_correlation(reps, 4.0, &c.shrinkage);
+    c.effective_features = effective_count(c.corr, c.n_features);
+    if (c.n_features > 1)
+      fs.notes.push_back(key + ": replicate correlation of the features shrunk by " +
+                         io::format_double(std::round(c.shrinkage * 100) / 100) + ", " +
+                         io::format_double(std::round(c.effective_features * 10) / 10) + " of " +
+                         std::to_string(c.n_features) +
+                         " features effectively independent (not used in chi2)");
     std::copy(sub.begin(), sub.end(), fs.features.begin() + static_cast<long>(c.first_feature));
     fs.conditions.push_back(c);
   }

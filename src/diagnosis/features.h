@@ -50,6 +50,13 @@ struct Condition {
   double rest_offset = 0;           ///< drop: threshold above rest for the flights (m)
   int n_apex = 0;                   ///< drop: bounces compared
   std::size_t first_feature = 0, n_features = 0;
+  /// Correlation of the condition's features across its fitted replicates, shrunk towards the
+  /// identity (stats.h shrunk_correlation, a prior of 4 pseudo-replicates), n_features^2
+  /// row-major; its shrinkage intensity and effective number of independent features.
+  /// Reported, not yet used in the chi-square (README, what is not done).
+  std::vector<double> corr;
+  double shrinkage = 1.0;
+  double effective_features = 0.0;
 };
 
 struct FeatureSet {

@@ -6,7 +6,7 @@ namespace seedsim::diag {
 
 const std::vector<ParameterInfo>& baseline_parameters() {
   static const std::vector<ParameterInfo> p = {
-      {"effective_modulus", "Pa", 2e4, 2e8, true, &ModelParams::effective_modulus},
+      {"effective_modulus", "Pa", 2e5, 2e8, true, &ModelParams::effective_modulus},
       {"restitution", "-", 0.05, 0.99, false, &ModelParams::restitution},
       {"static_friction", "-", 0.02, 1.5, false, &ModelParams::static_friction},
   };

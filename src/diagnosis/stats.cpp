@@ -88,4 +88,55 @@ ProfileInterval profile_interval(const std::function<double(double)>& profile, d
   return out;
 }
 
+std::vector<double> shrunk_correlation(const std::vector<std::vector<double>>& reps,
+                                       double prior_replicates, double* intensity) {
+  const std::size_t p = reps.size();
+  std::vector<double> r(p * p, 0.0);
+  for (std::size_t i = 0; i < p; ++i) r[i * p + i] = 1.0;
+  const std::size_t n = p > 0 ? reps[0].size() : 0;
+  if (intensity) *intensity = 1.0;
+  if (n < 2 || p < 2) return r;
+  // standardised replicates
+  std::vector<std::vector<double>> x(p, std::vector<double>(n, 0.0));
+  std::vector<bool> scatter(p, false);
+  for (std::size_t i = 0; i < p; ++i) {
+    const double m = std::accumulate(reps[i].begin(), reps[i].end(), 0.0) / static_cast<double>(n);
+    double ss = 0;
+    for (double v : reps[i]) ss += (v - m) * (v - m);
+    const double sd = std::sqrt(ss / static_cast<double>(n - 1));
+    scatter[i] = sd > 0 && std::isfinite(sd);
+    if (scatter[i])
+      for (std::size_t k = 0; k < n; ++k) x[i][k] = (reps[i][k] - m) / sd;
+  }
+  const double nn = static_cast<double>(n);
+  double num = 0, den = 0;
+  std::vector<double> sample(p * p, 0.0);
+  for (std::size_t i = 0; i < p; ++i)
+    for (std::size_t j = i + 1; j < p; ++j) {
+      if (!scatter[i] || !scatter[j]) continue;
+      double wbar = 0;
+      for (std::size_t k = 0; k < n; ++k) wbar += x[i][k] * x[j][k];
+      wbar /= nn;
+      double vw = 0;
+      for (std::size_t k = 0; k < n; ++k) vw += std::pow(x[i][k] * x[j][k] - wbar, 2);
+      const double rij = nn / (nn - 1.0) * wbar;
+      num += nn / std::pow(nn - 1.0, 3) * vw;
+      den += rij * rij;
+      sample[i * p + j] = sample[j * p + i] = rij;
+    }
+  double lambda = den > 0 ? std::clamp(num / den, 0.0, 1.0) : 1.0;
+  lambda = std::max(lambda, prior_replicates / (prior_replicates + nn - 1.0));
+  for (std::size_t i = 0; i < p; ++i)
+    for (std::size_t j = 0; j < p; ++j)
+      if (i != j) r[i * p + j] = (1.0 - lambda) * sample[i * p + j];
+  if (intensity) *intensity = lambda;
+  return r;
+}
+
+double effective_count(const std::vector<double>& corr, std::size_t n) {
+  double s = 0;
+  for (double v : corr) s += v * v;
+  return s > 0 ? static_cast<double>(n) * static_cast<double>(n) / s : 0.0;
+}
+
 }  // namespace seedsim::diag

@@ -1,6 +1,7 @@
 #pragma once
 // The statistics the decisions rest on, each a small function with a hand-checked unit test
 // (diagnosis.md pitfall 6: formula bugs in reference code).
+#include <cstddef>
 #include <functional>
 #include <vector>
 
@@ -21,6 +22,20 @@ std::vector<double> holm(const std::vector<double>& p);
 double aicc(double minus2_log_l, int k, double n);
 /// -2 log L + k ln n.
 double bic(double minus2_log_l, int k, double n);
+
+/// Correlation of features estimated from replicates, shrunk towards the identity (the
+/// diagonal covariance). `reps[f][r]` is feature f in replicate r (every feature the same
+/// replicates). The intensity is the larger of Schaefer & Strimmer's (2005) estimate
+/// sum Var(r_ij) / sum r_ij^2 over i != j and a prior of `prior_replicates` pseudo-replicates,
+/// prior / (prior + n - 1): with two or three replicates the sample correlation is rank one or
+/// two and its own variance estimate degenerate, so the prior keeps it mostly diagonal. A
+/// feature without scatter has no correlation. Returns the n x n matrix, row-major.
+std::vector<double> shrunk_correlation(const std::vector<std::vector<double>>& reps,
+                                       double prior_replicates, double* intensity = nullptr);
+
+/// Effective number of independent features of a correlation matrix (row-major, n x n):
+/// (tr R)^2 / tr(R^2) = n^2 / sum r_ij^2; n for the identity, 1 for perfectly correlated.
+double effective_count(const std::vector<double>& corr, std::size_t n);
 
 /// A profile-likelihood interval of one parameter (in a coordinate where the search runs, e.g.
 /// the normalised [0, 1] coordinate of the fit).

@@ -2,6 +2,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <random>
+#include <vector>
 
 #include "diagnosis/stats.h"
 
@@ -83,4 +85,45 @@ TEST(DiagnosisStats, ProfileIntervalNearABoundIsCutAndAsymmetric) {
       profile_interval(logq, 1.0, 0.0, 1e-3, 100.0, 0.05, 3.841458820694124, 1e-7);
   EXPECT_NEAR(r.lo, std::exp(-0.2 * 1.959963984540054), 1e-6);
   EXPECT_NEAR(r.hi, std::exp(0.2 * 1.959963984540054), 1e-6);
+}
+
+TEST(DiagnosisStats, ShrunkCorrelationRecoversAKnownCorrelation) {
+  // Two features with correlation 0.8 and a third independent one, 4000 replicates: the
+  // estimate is the true correlation to sampling error (SE about 0.006 and 0.016) and the
+  // shrinkage is negligible.
+  std::mt19937_64 g(7);
+  std::normal_distribution<double> z(0.0, 1.0);
+  std::vector<std::vector<double>> reps(3);
+  for (int k = 0; k < 4000; ++k) {
+    const double a = z(g), b = z(g), c = z(g);
+    reps[0].push_back(10.0 + 2.0 * a);
+    reps[1].push_back(-3.0 + 0.5 * (0.8 * a + 0.6 * b));  // corr(0, 1) = 0.8
+    reps[2].push_back(c);
+  }
+  double lambda = -1;
+  const std::vector<double> r = shrunk_correlation(reps, 0.0, &lambda);
+  EXPECT_NEAR(r[0 * 3 + 1], 0.8, 0.03);
+  EXPECT_NEAR(r[1 * 3 + 0], 0.8, 0.03);
+  EXPECT_NEAR(r[0 * 3 + 2], 0.0, 0.05);
+  EXPECT_DOUBLE_EQ(r[2 * 3 + 2], 1.0);
+  EXPECT_LT(lambda, 0.01);
+  // (tr R)^2 / tr R^2 of [[1, .8, 0], [.8, 1, 0], [0, 0, 1]] = 9 / 4.28 = 2.10
+  EXPECT_NEAR(effective_count(r, 3), 9.0 / (3.0 + 2.0 * (r[1] * r[1] + r[2] * r[2] + r[5] * r[5])),
+              1e-12);
+  EXPECT_NEAR(effective_count(r, 3), 9.0 / 4.28, 0.05);
+  EXPECT_DOUBLE_EQ(effective_count({1, 0, 0, 1}, 2), 2.0);
+  EXPECT_DOUBLE_EQ(effective_count({1, 1, 1, 1}, 2), 1.0);
+}
+
+TEST(DiagnosisStats, ShrunkCorrelationWithFewReplicatesStaysNearTheDiagonal) {
+  // Three replicates of two features that happen to line up exactly (sample correlation 1):
+  // the prior of 4 pseudo-replicates shrinks by 4 / (4 + 2) = 2/3, leaving 1/3.
+  const std::vector<std::vector<double>> reps = {{1.0, 2.0, 3.0}, {5.0, 7.0, 9.0}};
+  double lambda = 0;
+  const std::vector<double> r = shrunk_correlation(reps, 4.0, &lambda);
+  EXPECT_NEAR(lambda, 2.0 / 3.0, 1e-12);
+  EXPECT_NEAR(r[1], 1.0 / 3.0, 1e-12);
+  // a feature without scatter has no correlation with the others
+  const std::vector<double> q = shrunk_correlation({{1.0, 2.0, 3.0}, {4.0, 4.0, 4.0}}, 4.0);
+  EXPECT_DOUBLE_EQ(q[1], 0.0);
 }
