@@ -67,8 +67,8 @@ struct EepaConstants {
   double surface_energy = 0.0;  ///< Delta gamma (unit: J/m^2)
   double k_adh_direct = 0.0;    ///< > 0: fixed adhesive stiffness (unit: N/m^chi)
   double r_star = 0.0;          ///< R* (unit: m)
-  double lambda_root = 0.0;     ///< lambda_p^(1/n): delta_p / delta_max on the virgin branch
-  double half_root = 0.0;       ///< 0.5^(1/n): delta_min / delta_p where adhesion is capped
+  double lambda_root = 0.0;     ///< lambda_p^(1/n), delta_p / delta_max (set by eepa_constants)
+  double half_root = 0.0;       ///< 0.5^(1/n), delta_min / delta_p at the adhesion cap (ditto)
 };
 
 /// k1 = (4/3) E* R*^(2 - n): exact Hertz at n = 3/2 and dimensionally consistent for any n
