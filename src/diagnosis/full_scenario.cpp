@@ -234,7 +234,11 @@ void check_with_full_scenarios(Diagnosis& d, const ScenarioRunner& r, const Feat
   const std::vector<RecordingSet> sims = run_scenarios(r, runs, &failed);
   c.runs = static_cast<int>(runs.size());
   for (const std::string& f : failed)
-    if (!f.empty()) c.notes.push_back(f.substr(0, f.find('\n')) + ": its features are missing");
+    if (!f.empty()) {
+      std::string head = f.substr(0, f.find('\n'));
+      if (!head.empty() && head.back() == ':') head.pop_back();
+      c.notes.push_back(head + "; its features are missing");
+    }
   auto side = [&](std::size_t first, const Fit& f, FullSide& out) {
     std::vector<const Recording*> per;
     for (std::size_t i = 0; i < n_base; ++i) {
