@@ -18,7 +18,8 @@
 // checkpointed; a second world, identical but for the probe's path (down until `max_depth`
 // past the trigger time, then up), loads the checkpoint and continues. Prescribed poses are
 // closed-form functions of time and the two paths agree up to the trigger, so the second world
-// continues exactly the first (World::load_checkpoint: bit-identical continuation); the
+// continues exactly the first (World::load_checkpoint: bit-identical continuation; this relies
+// on World::setup_hash not covering a prescribed body's path, which it does not); the
 // HDF5 trajectory is appended as on a resume. If the trigger is not reached within the search,
 // the run stops with a ParameterError naming compression.trigger_force_N.
 //
