@@ -15,7 +15,7 @@ target_include_directories(seedsim_scenario PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(seedsim_scenario
   PUBLIC seedsim_output seedsim_engine seedsim_io seedsim_shapes CLI11::CLI11
          nlohmann_json::nlohmann_json
-  PRIVATE seedsim_options tomlplusplus::tomlplusplus)
+  PRIVATE seedsim_recording seedsim_options tomlplusplus::tomlplusplus)
 # SEEDSIM_SOURCE_DIR / SEEDSIM_VERSION are used in the library's sources only.
 # GCC 12 reports a false -Wrestrict inside std::string's operator+ once InputError::format
 # (src/common/error.h) is inlined at -O2 (GCC bug 105651), as in src/io.

@@ -1,6 +1,9 @@
 #pragma once
 // A recording set as ../shared/recordings/FORMAT.md defines it: a folder with experiment.toml
 // and one CSV per recording, so a simulated experiment is read by the same tools as a lab one.
+// The scenarios fill rows in the units of their column names; write() converts them to the one
+// data model of a recording set (src/diagnosis/recording_set.h, library seedsim_recording) and
+// writes through its writer, the same as `synthesize`.
 #include <cstdint>
 #include <filesystem>
 #include <string>
@@ -26,7 +29,9 @@ struct RecordingSet {
   double seed_mass_g = 0;             ///< optional; written when > 0
   double soil_moisture_percent = -1;  ///< optional; written when >= 0
   std::vector<Recording> recordings;
-  /// Writes <dir>/experiment.toml and the CSV files (directory created).
+  /// Writes <dir>/experiment.toml and the CSV files (directory created) through
+  /// diag::write_recording_set. Throws std::invalid_argument for a kind, key, column or unit
+  /// that FORMAT.md does not have, seedsim::InputError for a file it cannot write.
   void write(const std::filesystem::path& dir) const;
 };
 

@@ -400,7 +400,7 @@ void write_recording_set(const std::filesystem::path& dir, const RecordingSet& s
       case Kind::compression: {
         t << "trial = " << r.trial << "\nprobe_speed_mm_s = " << num(r.probe_speed_mm_s)
           << "\nmax_depth_mm = " << num(r.max_depth_mm) << "\n";
-        io::CsvWriter csv(csv_path, {"time_s", "displacement_mm", "force_N"});
+        io::CsvWriter csv(csv_path, {"time_s", "displacement_mm", "force_N"}, r.comments);
         for (std::size_t i = 0; i < r.time.size(); ++i)
           csv.row({clean(r.time[i]), clean(r.displacement[i] * 1e3), clean(r.force[i])});
         csv.close();
@@ -409,7 +409,7 @@ void write_recording_set(const std::filesystem::path& dir, const RecordingSet& s
       case Kind::drop: {
         t << "trial = " << r.trial << "\ndrop_height_mm = " << num(r.drop_height_mm)
           << "\nframe_rate_hz = " << num(r.frame_rate_hz) << "\n";
-        io::CsvWriter csv(csv_path, {"time_s", "x_mm", "z_mm"});
+        io::CsvWriter csv(csv_path, {"time_s", "x_mm", "z_mm"}, r.comments);
         for (std::size_t i = 0; i < r.time.size(); ++i)
           csv.row({clean(r.time[i]), clean(r.x[i] * 1e3), clean(r.z[i] * 1e3)});
         csv.close();
@@ -426,7 +426,8 @@ void write_recording_set(const std::filesystem::path& dir, const RecordingSet& s
             << "\nsoil_mass_kg = " << num(r.soil_mass_kg) << "\n";
         }
         io::CsvWriter csv(csv_path,
-                          {"trial", r.kind == Kind::slide ? "slip_angle_deg" : "angle_deg"});
+                          {"trial", r.kind == Kind::slide ? "slip_angle_deg" : "angle_deg"},
+                          r.comments);
         for (std::size_t i = 0; i < r.trials.size(); ++i)
           csv.row({static_cast<double>(r.trials[i]), clean(r.angle_deg[i])});
         csv.close();

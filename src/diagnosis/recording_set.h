@@ -4,9 +4,11 @@
 // the line (an unknown key, a missing required key, a negative speed or mass, a missing file, a
 // non-numeric cell, a short row, time going backwards). Nothing is guessed.
 //
-// The reader lives here, in seedsim_diagnosis, because the diagnosis is its first user; it
-// depends on toml++ and the standard library only, so other tools can link it without Bullet.
-// scenarios/common/recording.{h,cpp} writes the same format from the full scenarios.
+// This is the one data model of a recording set, with its reader and its writer, in a library
+// of its own (seedsim_recording: toml++ and seedsim_io's CSV helpers, no Bullet), linked by the
+// diagnosis and by the scenarios (scenarios/common/recording.{h,cpp} is a thin adapter from the
+// scenarios' rows to this model, so every set the project writes goes through
+// write_recording_set).
 //
 // Columns are converted to SI on reading (s, m, N); angles stay in degrees (FORMAT.md accepts
 // no other angle unit).
@@ -41,13 +43,14 @@ struct Recording {
   double soil_mass_kg = 0.0;          ///< (unit: kg)
 
   // ---- data, SI ----------------------------------------------------------------------------
-  std::vector<double> time;          ///< compression, drop (unit: s)
-  std::vector<double> displacement;  ///< compression: probe travel past first touch (unit: m)
-  std::vector<double> force;         ///< compression: + into the soil (unit: N)
-  std::vector<double> x, z;          ///< drop: centroid, z up from the soil surface (unit: m)
-  std::vector<int> trials;           ///< slide, repose: trial per row
-  std::vector<double> angle_deg;     ///< slide: slip angle; repose: angle of repose (unit: deg)
-  std::vector<std::size_t> lines;    ///< CSV line of each row (for messages)
+  std::vector<double> time;           ///< compression, drop (unit: s)
+  std::vector<double> displacement;   ///< compression: probe travel past first touch (unit: m)
+  std::vector<double> force;          ///< compression: + into the soil (unit: N)
+  std::vector<double> x, z;           ///< drop: centroid, z up from the soil surface (unit: m)
+  std::vector<int> trials;            ///< slide, repose: trial per row
+  std::vector<double> angle_deg;      ///< slide: slip angle; repose: angle of repose (unit: deg)
+  std::vector<std::size_t> lines;     ///< CSV line of each row (for messages)
+  std::vector<std::string> comments;  ///< written as "# ..." lines before the CSV header
 };
 
 struct RecordingSet {
@@ -65,9 +68,11 @@ RecordingSet read_recording_set(const std::filesystem::path& dir);
 /// Reads one CSV of the given kind into `r` (its data fields). Throws seedsim::InputError.
 void read_recording_csv(const std::filesystem::path& file, Recording& r);
 
-/// Writes a recording set in the same format (used by `synthesize`); the manifest carries the
-/// kind's required keys only, the CSVs SI columns (time_s, displacement_mm, force_N, x_mm, z_mm,
-/// trial, slip_angle_deg, angle_deg). `comment` goes to the top of experiment.toml.
+/// Writes a recording set in the same format (used by `synthesize` and, through
+/// scenarios/common/recording.h, by the scenarios); the manifest carries the kind's required
+/// keys only, the CSVs the columns time_s, displacement_mm, force_N, x_mm, z_mm, trial,
+/// slip_angle_deg, angle_deg (10 significant digits) after each recording's comments.
+/// `comment` goes to the top of experiment.toml.
 void write_recording_set(const std::filesystem::path& dir, const RecordingSet& set,
                          const std::string& comment);
 

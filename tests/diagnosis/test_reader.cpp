@@ -157,9 +157,17 @@ TEST(DiagnosisReader, CsvErrorsNameFileAndLine) {
 }
 
 TEST(DiagnosisReader, WriteThenReadRoundTrips) {
-  const RecordingSet s = read_recording_set(good_set("round"));
+  RecordingSet s = read_recording_set(good_set("round"));
+  s.recordings.front().comments = {"simulated, time 0 at the trigger"};
   const auto d = temp_dir("round_out");
   write_recording_set(d, s, "round trip");
+  {
+    // each recording's comments go before its CSV header (the scenarios write through here)
+    std::ifstream in(d / s.recordings.front().file);
+    std::string first;
+    std::getline(in, first);
+    EXPECT_EQ(first, "# simulated, time 0 at the trigger");
+  }
   const RecordingSet t = read_recording_set(d);
   ASSERT_EQ(t.recordings.size(), s.recordings.size());
   for (std::size_t i = 0; i < s.recordings.size(); ++i) {
