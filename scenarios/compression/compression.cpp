@@ -283,6 +283,7 @@ CompressionResult run_compression(const CommonOptions& opt) {
         bed.from_cache ? "cached bed" : "new bed", s.seed_shape.c_str(), s.seed.mass * 1e3, v * 1e3,
         cs.max_depth * 1e3, cs.trigger_force, w.dt(), w.dt() / w.rayleigh_time_step(),
         loop.resumed() ? ", resumed" : "");
+    std::fflush(stdout);  // before the progress lines and any error on stderr
   };
 
   // Stage 1, the approach (skipped when resuming a checkpoint of stage 2).
