@@ -57,10 +57,8 @@ double eepa_stored_energy(const EepaConstants& c, double delta, double delta_p) 
 NormalResult eepa_normal(const EepaConstants& c, double delta, ContactHistory& h) {
   NormalResult r;
   if (!(delta > 0.0)) return r;
-  // The powers of delta once each, without pow() for n = 3/2 (and chi = n, the usual case).
-  const bool n15 = c.n == 1.5;
-  const double sq = n15 ? std::sqrt(delta) : 0.0;
-  const double dn = n15 ? delta * sq : std::pow(delta, c.n);
+  // The powers of delta once each (delta^chi is delta^n when chi = n, the usual case).
+  const double dn = power(delta, c.n);
   const double dx = c.chi == c.n ? dn : power(delta, c.chi);
   double fu = c.k2 * (dn - power(h.delta_p, c.n));
   if (!(fu > -h.k_adh * dx) && delta > h.delta_prev) {
@@ -76,7 +74,7 @@ NormalResult eepa_normal(const EepaConstants& c, double delta, ContactHistory& h
     fu = c.k2 * (dn - power(h.delta_p, c.n));
   }
   const double k1dn = c.k1 * dn;
-  const double dnm1 = n15 ? sq : std::pow(delta, c.n - 1.0);
+  const double dnm1 = power(delta, c.n - 1.0);
   // Virgin-branch test with a relative tolerance: on that branch fu == k1 dn analytically and
   // round-off would otherwise flip the reported branch every step (eepa.md 4.9).
   if (fu >= k1dn * (1.0 - 1e-12)) {

@@ -9,24 +9,17 @@
 
 namespace seedsim::law {
 
-/// x^n without pow() for the exponents the laws use in practice (x^1.5 as x sqrt(x): a fifth of
-/// the cost, in the hot loop of every EEPA contact), std::pow for any other. The fast forms
-/// differ from pow in the last bit or two; NaN for x < 0 as pow gives for non-integer n.
+/// x^n and x^(1/n), named so that each power the EEPA law needs is taken once per call and its
+/// constant roots once per pair. Both are std::pow on purpose. x^1.5 as x sqrt(x) (and
+/// cbrt(x^2) for the roots) is a fifth of the cost and made EEPA as cheap as Hertz-Mindlin
+/// (settle-10k 35.0 against 35.8 CPU s), but its last-bit differences, grown through the long
+/// relaxation of a chaotic soil bed, move the compression ci pull-off by 8.6 %, beyond the 5 %
+/// its stored reference allows (pull-offs from five round-off perturbations spread by 4 %): the
+/// faster forms wait until that reference allows round-off of that size (src/bench/README.md).
 inline double power(double x, double n) {
-  if (n == 1.5) return x * std::sqrt(x);
-  if (n == 1.0) return x;
-  if (n == 0.5) return std::sqrt(x);
-  if (n == 2.5) return x * x * std::sqrt(x);
-  if (n == 2.0) return x * x;
-  if (n == 3.0) return x * x * x;
   return std::pow(x, n);
 }
-
-/// x^(1/n), the inverse of power(x, n): cbrt(x^2) for n = 3/2.
 inline double root(double x, double n) {
-  if (n == 1.5) return std::cbrt(x * x);
-  if (n == 1.0) return x;
-  if (n == 2.0) return std::sqrt(x);
   return std::pow(x, 1.0 / n);
 }
 
