@@ -13,9 +13,10 @@ namespace seedsim::law {
 /// constant roots once per pair. Both are std::pow on purpose. x^1.5 as x sqrt(x) (and
 /// cbrt(x^2) for the roots) is a fifth of the cost and made EEPA as cheap as Hertz-Mindlin
 /// (settle-10k 35.0 against 35.8 CPU s), but its last-bit differences, grown through the long
-/// relaxation of a chaotic soil bed, move the compression ci pull-off by 8.6 %, beyond the 5 %
-/// its stored reference allows (pull-offs from five round-off perturbations spread by 4 %): the
-/// faster forms wait until that reference allows round-off of that size (src/bench/README.md).
+/// relaxation of a chaotic soil bed, moved the compression ci pull-off by 8.6 %, beyond the 5 %
+/// its stored reference allows (four runs differing from it by round-off only moved it by
+/// -1.7 % to +2.5 %): the faster forms wait until that reference allows round-off of that size
+/// (src/bench/README.md, targets).
 inline double power(double x, double n) {
   return std::pow(x, n);
 }
