@@ -434,7 +434,7 @@ void World::advance(bool integrate) {
     const std::ptrdiff_t nblk = static_cast<std::ptrdiff_t>(block_raw_.size());
     std::vector<SurfacePoint> mesh_points;
 #ifdef SEEDSIM_OPENMP
-#pragma omp for schedule(dynamic, 2)
+#pragma omp for schedule(static)
 #endif
     for (std::ptrdiff_t bk = 0; bk < nblk; ++bk) {
       const std::size_t blk = static_cast<std::size_t>(bk);
@@ -461,7 +461,7 @@ void World::advance(bool integrate) {
     }
     // 3. merge and laws per block
 #ifdef SEEDSIM_OPENMP
-#pragma omp for schedule(dynamic, 2)
+#pragma omp for schedule(static)
 #endif
     for (std::ptrdiff_t bk = 0; bk < nblk; ++bk) {
       const std::size_t blk = static_cast<std::size_t>(bk);
@@ -517,7 +517,7 @@ void World::advance(bool integrate) {
       }
     }
 #ifdef SEEDSIM_OPENMP
-#pragma omp for schedule(dynamic, 512) nowait
+#pragma omp for schedule(static) nowait
 #endif
     for (std::ptrdiff_t bi = 0; bi < nbs; ++bi) {
       const std::size_t b = static_cast<std::size_t>(bi);
