@@ -47,24 +47,8 @@ void RecordingSet::write(const std::filesystem::path& dir) const {
                              : std::get<double>(v);
       if (k == "trial")
         x.trial = static_cast<int>(val);
-      else if (k == "probe_speed_mm_s")
-        x.probe_speed_mm_s = val;
-      else if (k == "max_depth_mm")
-        x.max_depth_mm = val;
-      else if (k == "drop_height_mm")
-        x.drop_height_mm = val;
-      else if (k == "frame_rate_hz")
-        x.frame_rate_hz = val;
-      else if (k == "tilt_rate_deg_s")
-        x.tilt_rate_deg_s = val;
-      else if (k == "cylinder_diameter_mm")
-        x.cylinder_diameter_mm = val;
-      else if (k == "lift_speed_mm_min")
-        x.lift_speed_mm_min = val;
-      else if (k == "seed_mass_kg")
-        x.seed_mass_kg = val;
-      else if (k == "soil_mass_kg")
-        x.soil_mass_kg = val;
+      else if (double* field = diag::numeric_key(x, k))
+        *field = val;
       else
         throw std::invalid_argument("recording key '" + k + "' is not in FORMAT.md");
     }

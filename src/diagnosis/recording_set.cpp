@@ -265,6 +265,19 @@ void read_recording_csv(const std::filesystem::path& file, Recording& r) {
   if (r.lines.empty()) throw InputError(file, line_no, "no data rows");
 }
 
+double* numeric_key(Recording& r, std::string_view key) {
+  if (key == "probe_speed_mm_s") return &r.probe_speed_mm_s;
+  if (key == "max_depth_mm") return &r.max_depth_mm;
+  if (key == "drop_height_mm") return &r.drop_height_mm;
+  if (key == "frame_rate_hz") return &r.frame_rate_hz;
+  if (key == "tilt_rate_deg_s") return &r.tilt_rate_deg_s;
+  if (key == "cylinder_diameter_mm") return &r.cylinder_diameter_mm;
+  if (key == "lift_speed_mm_min") return &r.lift_speed_mm_min;
+  if (key == "seed_mass_kg") return &r.seed_mass_kg;
+  if (key == "soil_mass_kg") return &r.soil_mass_kg;
+  return nullptr;
+}
+
 RecordingSet read_recording_set(const std::filesystem::path& dir) {
   const std::filesystem::path manifest = dir / "experiment.toml";
   if (!std::filesystem::exists(manifest))
@@ -343,15 +356,7 @@ RecordingSet read_recording_set(const std::filesystem::path& dir) {
       }
       const double v = number(node, manifest, key);
       check_positive(node, v, manifest, key);
-      if (key == "probe_speed_mm_s") r.probe_speed_mm_s = v;
-      if (key == "max_depth_mm") r.max_depth_mm = v;
-      if (key == "drop_height_mm") r.drop_height_mm = v;
-      if (key == "frame_rate_hz") r.frame_rate_hz = v;
-      if (key == "tilt_rate_deg_s") r.tilt_rate_deg_s = v;
-      if (key == "cylinder_diameter_mm") r.cylinder_diameter_mm = v;
-      if (key == "lift_speed_mm_min") r.lift_speed_mm_min = v;
-      if (key == "seed_mass_kg") r.seed_mass_kg = v;
-      if (key == "soil_mass_kg") r.soil_mass_kg = v;
+      *numeric_key(r, key) = v;  // key is one of the kind's required keys (checked above)
     }
     for (const std::string& key : req) {
       if (!rt->contains(key))

@@ -15,6 +15,7 @@
 #include <cstddef>
 #include <filesystem>
 #include <string>
+#include <string_view>
 #include <vector>
 
 namespace seedsim::diag {
@@ -61,6 +62,10 @@ struct RecordingSet {
   double soil_moisture_percent = -1.0;  ///< < 0 when not given (unit: %)
   std::vector<Recording> recordings;
 };
+
+/// The field of `r` that holds the manifest's numeric key `key` (every FORMAT.md key but `kind`,
+/// `file` and `trial`, whichever kind it belongs to), or nullptr when `key` is none of them.
+double* numeric_key(Recording& r, std::string_view key);
 
 /// Reads <dir>/experiment.toml and every CSV it names. Throws seedsim::InputError.
 RecordingSet read_recording_set(const std::filesystem::path& dir);
