@@ -223,6 +223,15 @@ struct FullIteration {
   ModelParams half;
   double chi2_half = 0, chi2_centre_half = 0;
   int runs = 0;  ///< full-scenario runs started in this iteration
+  /// Per direction and event-driven experiment (drop, slide), the factor its features'
+  /// full-minus-reduced slopes were shrunk by (full_scenario.h shrink_noisy_slopes: 0, the
+  /// reduced model's slopes; NaN, each by its own)
+  struct SlopeShrink {
+    std::string direction;
+    Kind kind;
+    double factor;
+  };
+  std::vector<SlopeShrink> event_slope_factor;
 };
 
 /// The full-scenario stage: the diagnosis repeated on a first-order corrected surrogate

@@ -873,6 +873,33 @@ AxisScans scan_mechanism_axes(const FeatureSet& fs, const Round& r0, const Model
   return out;
 }
 
+bool event_driven(const Feature& f) {
+  return f.kind == Kind::drop || f.kind == Kind::slide;
+}
+
+double shrink_noisy_slopes(std::vector<double>& slope, const std::vector<double>& noise_sd) {
+  std::vector<std::size_t> pool;
+  double sum_z2 = 0.0;
+  for (std::size_t i = 0; i < slope.size(); ++i)
+    if (noise_sd[i] > 0 && std::isfinite(slope[i])) {
+      pool.push_back(i);
+      sum_z2 += (slope[i] / noise_sd[i]) * (slope[i] / noise_sd[i]);
+    }
+  if (pool.size() >= 3) {
+    const double c =
+        sum_z2 > 0 ? std::max(0.0, 1.0 - static_cast<double>(pool.size() - 2) / sum_z2) : 0.0;
+    for (std::size_t i : pool) slope[i] *= c;
+    return c;
+  }
+  double c = 1.0;
+  for (std::size_t i : pool) {
+    const double z2 = (slope[i] / noise_sd[i]) * (slope[i] / noise_sd[i]);
+    c = z2 > 1.0 ? 1.0 - 1.0 / z2 : 0.0;
+    slope[i] *= c;
+  }
+  return pool.size() == 2 ? std::numeric_limits<double>::quiet_NaN() : c;
+}
+
 Diagnosis diagnose_full(const Diagnosis& reduced, const ScenarioRunner& r, const DiagnoseOptions& o,
                         const FullStageOptions& so) {
   const auto t0 = std::chrono::steady_clock::now();
@@ -959,7 +986,21 @@ Diagnosis diagnose_full(const Diagnosis& reduced, const ScenarioRunner& r, const
       std::vector<double> sl(fs.features.size(), 0.0);
       for (std::size_t f = 0; f < fs.features.size(); ++f) {
         const double d = ((ff[k + 1][f] - ff[0][f]) - (rk[f] - rc[f])) / h;
-        sl[f] = std::isfinite(d) ? d : 0.0;
+        if (std::isfinite(d)) sl[f] = d;
+      }
+      // each event-driven experiment's slopes shrunk as one pool
+      for (const Kind kd : {Kind::drop, Kind::slide}) {
+        std::vector<double> ev, noise;
+        std::vector<std::size_t> at;
+        for (std::size_t f = 0; f < fs.features.size(); ++f)
+          if (fs.features[f].kind == kd && event_driven(fs.features[f])) {
+            at.push_back(f);
+            ev.push_back(sl[f]);
+            noise.push_back(std::sqrt(2.0) * fs.features[f].sigma_single / std::abs(h));
+          }
+        if (at.empty()) continue;
+        iter.event_slope_factor.push_back({dirs[k], kd, shrink_noisy_slopes(ev, noise)});
+        for (std::size_t a = 0; a < at.size(); ++a) sl[at[a]] = ev[a];
       }
       slope_of[i.name] = sl;
     }

@@ -113,6 +113,30 @@ void check_with_full_scenarios(Diagnosis& d, const ScenarioRunner& r,
                                const FeatureSet* original = nullptr,
                                const std::vector<double>* delta = nullptr);
 
+/// A feature whose value a run decides by an event, not by a smooth curve: a drop's landing,
+/// bounces and roll (which bed particle the seed strikes, at which orientation) and a slide's
+/// slip angle (when the last contact gives way). Two full runs a small step apart share the
+/// bed, yet such a feature changes between them as much as between two replicates; a
+/// compression force on the same bed changes smoothly (on the 5-replicate full twin, a step of
+/// restitution, which a quasi-static probe hardly feels, moved its forces by 0.5-7 % of one
+/// replicate's scatter).
+bool event_driven(const Feature& f);
+
+/// Full-minus-reduced slopes of the event-driven features in one direction, each from two full
+/// runs a step apart whose difference carries noise of standard deviation noise_sd[i] (sqrt(2)
+/// sigma_single / |step|), shrunk towards zero, i.e. towards the reduced model's own slopes, by
+/// one positive-part James-Stein factor max(0, 1 - (m - 2) / sum z_i^2) over the m >= 3 slopes
+/// with a noise (z_i = slope_i / noise_sd_i); with fewer, each by its own positive-part factor
+/// max(0, 1 - 1 / z_i^2). A slope without noise (noise_sd 0) is kept. Returns the factor of the
+/// pool or of its single slope (1 when nothing had a noise; NaN for two, each by its own).
+/// Unshrunk, on the 5-replicate full twin the slide's slip angle came out steeper in plasticity
+/// than in friction, and falling with friction at the second centre, and the concealment named
+/// plasticity as what imitates adhesion on the slide. diagnose_full pools each event-driven
+/// experiment's slopes in one direction (the drops' 8 features, the slide's one). At the first
+/// centre of that twin the drops' sum z^2 was 0.7 to 6.3 per direction (about 6 expected of
+/// noise alone) and the slide's |z| 0.08 to 1.4.
+double shrink_noisy_slopes(std::vector<double>& slope, const std::vector<double>& noise_sd);
+
 /// The reduced model is faithful for a kind when the full scenario and the reduced model at the
 /// same (baseline) parameters differ by less than the features' own noise: chi^2 between them
 /// below its number of features plus three standard deviations (n + 3 sqrt(2 n)).

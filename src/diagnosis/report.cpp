@@ -173,10 +173,19 @@ nlohmann::json to_json(const Diagnosis& d) {
                             {"rolling_friction", p.rolling_friction},
                             {"tangential_multiplier", p.tangential_multiplier}};
     };
+    auto factors = [](const std::vector<FullIteration::SlopeShrink>& v) {
+      nlohmann::json a = nlohmann::json::array();
+      for (const FullIteration::SlopeShrink& x : v)
+        a.push_back({{"direction", x.direction},
+                     {"kind", to_string(x.kind)},
+                     {"factor", finite_or_null(x.factor)}});
+      return a;
+    };
     nlohmann::json its = nlohmann::json::array();
     for (const FullIteration& x : st.iterations)
       its.push_back({{"centre", shared(x.centre)},
                      {"directions", x.directions},
+                     {"event_slope_factor", factors(x.event_slope_factor)},
                      {"chi2_full_centre", x.chi2_centre},
                      {"verdict", x.verdict},
                      {"accepted", x.accepted},
@@ -652,6 +661,23 @@ void write_report(const Diagnosis& d, const std::filesystem::path& dir) {
         << " | " << f3(x.chi2_answer) << " (" << f3(x.chi2_answer_holdout) << ") | "
         << f3(x.chi2_surrogate) << " | " << x.runs << " |\n";
     }
+    std::string shrunk;
+    for (std::size_t i = 0; i < st.iterations.size(); ++i) {
+      const FullIteration& x = st.iterations[i];
+      shrunk += (i ? "; " : "") + std::string("iteration ") + std::to_string(i + 1) + ":";
+      for (std::size_t k = 0; k < x.event_slope_factor.size(); ++k) {
+        const FullIteration::SlopeShrink& e = x.event_slope_factor[k];
+        shrunk += std::string(k ? "," : "") + " " + e.direction + " (" +
+                  std::string(to_string(e.kind)) + ") " +
+                  (std::isfinite(e.factor) ? f3(e.factor) : std::string("each by its own"));
+      }
+    }
+    if (!st.iterations.empty())
+      m << "\nThe drops' and slides' full-minus-reduced slopes are shrunk towards the reduced "
+           "model's (two full runs a step apart differ in such an event as two replicates do: "
+           "noise sd sqrt(2) x one replicate's scatter / step) by one James-Stein factor per "
+           "direction and experiment, 0 meaning the reduced model's slopes ("
+        << shrunk << ").\n";
     if (!st.tested.empty())
       m << "\nFull-scenario test of the accepted mechanism(s): the best full-scenario point "
            "with them (surface energy "

@@ -8,6 +8,7 @@
 #include <fstream>
 #include <iterator>
 #include <memory>
+#include <random>
 
 #include "common/error.h"
 #include "diagnosis/full_scenario.h"
@@ -934,4 +935,67 @@ TEST(DiagnosisFull, TestRunsDrawFreshBedsAndAverageTheirScatter) {
   EXPECT_NEAR(four.features.front().sigma_holdout, std::sqrt(0.2), 1e-12);
   EXPECT_NEAR(averaged_over_runs(one, 1).features.front().sigma, 0.5, 1e-12);
   EXPECT_THROW(averaged_over_runs(one, 0), std::invalid_argument);
+}
+
+TEST(DiagnosisFull, NoisySlopesOfEventsShrinkTowardsTheReducedModel) {
+  // which features a run decides by an event
+  Feature f;
+  f.kind = Kind::compression;
+  EXPECT_FALSE(event_driven(f));
+  f.kind = Kind::drop;
+  EXPECT_TRUE(event_driven(f));
+  f.kind = Kind::slide;
+  EXPECT_TRUE(event_driven(f));
+
+  // by hand: four slopes with noise 1 (sum z^2 = 14) and one without noise, kept
+  std::vector<double> s = {3, -1, 2, 0, 7}, n = {1, 1, 1, 1, 0};
+  const double c = shrink_noisy_slopes(s, n);
+  EXPECT_NEAR(c, 1.0 - 2.0 / 14.0, 1e-15);
+  EXPECT_NEAR(s[0], 3 * c, 1e-15);
+  EXPECT_NEAR(s[1], -c, 1e-15);
+  EXPECT_NEAR(s[2], 2 * c, 1e-15);
+  EXPECT_EQ(s[3], 0.0);
+  EXPECT_EQ(s[4], 7.0);
+  // within their noise as a pool (sum z^2 = 1.5 <= m - 2 = 2): all the reduced model's
+  s = {1, -0.5, 0.5, 0.5};
+  n = {1, 1, 1, 1};
+  EXPECT_EQ(shrink_noisy_slopes(s, n), 0.0);
+  for (double x : s) EXPECT_EQ(x, 0.0);
+  // fewer than three: each its own factor (z = 3 and z = 0.5 with noise 2)
+  s = {6, 1};
+  n = {2, 2};
+  EXPECT_TRUE(std::isnan(shrink_noisy_slopes(s, n)));
+  EXPECT_NEAR(s[0], 6 * (1 - 1.0 / 9), 1e-14);
+  EXPECT_EQ(s[1], 0.0);
+  s = {6};
+  n = {2};
+  EXPECT_NEAR(shrink_noisy_slopes(s, n), 1 - 1.0 / 9, 1e-15);
+  // nothing noisy: nothing changes
+  s = {1, 2};
+  n = {0, 0};
+  EXPECT_EQ(shrink_noisy_slopes(s, n), 1.0);
+  EXPECT_EQ(s, (std::vector<double>{1, 2}));
+
+  // The pool's total squared error is below the raw slopes' (James-Stein), by far when the
+  // slopes are noise (9 slopes, as a drop pair and a slide give per direction on the full
+  // twin: 0.14 of it in a simulation by hand) and still when one of them is a real discrepancy
+  // of 6 sigma (0.87).
+  std::mt19937_64 rng(20261224);
+  std::normal_distribution<double> z(0.0, 1.0);
+  for (const double real : {0.0, 3.0}) {
+    SCOPED_TRACE(real);
+    double raw = 0, shrunk = 0;
+    for (int t = 0; t < 20000; ++t) {
+      std::vector<double> truth(9, 0.0), x(9), sd(9);
+      truth[0] = real;
+      for (std::size_t i = 0; i < 9; ++i) {
+        sd[i] = 0.5 + 0.25 * static_cast<double>(i);  // unequal noise, as the features have
+        x[i] = truth[i] + sd[i] * z(rng);
+        raw += std::pow((x[i] - truth[i]) / sd[i], 2);
+      }
+      shrink_noisy_slopes(x, sd);
+      for (std::size_t i = 0; i < 9; ++i) shrunk += std::pow((x[i] - truth[i]) / sd[i], 2);
+    }
+    EXPECT_LT(shrunk, (real == 0.0 ? 0.2 : 0.92) * raw);
+  }
 }

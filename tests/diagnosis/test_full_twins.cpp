@@ -47,7 +47,7 @@ Outcome diagnose_full_twin(const std::string& example) {
 // The 5-replicate full twin: adhesion concealed (the reduced model alone names nothing), the
 // full stage names it and the full-scenario test confirms it on fresh beds, with the surface
 // energy within 25 % of the truth and the held-out fit improved beyond its noise. Friction is
-// not asserted: the stage ends at 0.161 against 0.10 (diagnosis README, what is not done).
+// not asserted: the stage ends at 0.147 against 0.10 (diagnosis README, what is not done).
 TEST(DiagnosisFullTwins, ConcealedAdhesionIsConfirmedOnTheFiveReplicateTwin) {
   const Outcome o = diagnose_full_twin("adhesion_concealed_full5");
   const Diagnosis& d = o.d;
