@@ -232,6 +232,10 @@ struct FullIteration {
     double factor;
   };
   std::vector<SlopeShrink> event_slope_factor;
+  /// The mechanism the surrogate was anchored without as well (at the reduced baseline fit,
+  /// Discrepancy::mechanism and delta_null: value and slopes interpolated in its parameter
+  /// between that point and this centre); empty: none
+  std::string cross_terms_with;
 };
 
 /// The full-scenario stage: the diagnosis repeated on a first-order corrected surrogate

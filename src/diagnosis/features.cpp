@@ -688,11 +688,34 @@ std::vector<double> FeatureSet::simulate(const ModelParams& p) const {
   }
   if (discrepancy) {
     const Discrepancy& dc = *discrepancy;
-    for (std::size_t f = 0; f < out.size(); ++f) {
-      double v = out[f] + dc.delta0[f];
+    if (dc.mechanism && !dc.delta_null.empty() && dc.mechanism_centre != dc.mechanism_null) {
+      const double phi = p.*(dc.mechanism);
+      const double s_raw = (phi - dc.mechanism_null) / (dc.mechanism_centre - dc.mechanism_null);
+      const double s = std::clamp(s_raw, 0.0, 1.0);
+      std::size_t k_phi = dc.fields.size();
       for (std::size_t k = 0; k < dc.fields.size(); ++k)
-        v += dc.slope[k][f] * (p.*(dc.fields[k]) - dc.centre[k]);
-      out[f] = v;
+        if (dc.fields[k] == dc.mechanism) k_phi = k;
+      for (std::size_t f = 0; f < out.size(); ++f) {
+        double v = out[f] + dc.delta_null[f] + dc.quad_a[f] * s + dc.quad_b[f] * s * s;
+        if (s_raw > 1.0 && k_phi < dc.fields.size())
+          v += dc.slope[k_phi][f] * (phi - dc.mechanism_centre);
+        for (std::size_t k = 0; k < dc.fields.size(); ++k) {
+          if (k == k_phi) continue;
+          const bool two = k < dc.slope_null.size() && !dc.slope_null[k].empty();
+          const double sl = two ? dc.slope_null[k][f] + s * (dc.slope[k][f] - dc.slope_null[k][f])
+                                : dc.slope[k][f];
+          const double ref = dc.null_centre[k] + s * (dc.centre[k] - dc.null_centre[k]);
+          v += sl * (p.*(dc.fields[k]) - ref);
+        }
+        out[f] = v;
+      }
+    } else {
+      for (std::size_t f = 0; f < out.size(); ++f) {
+        double v = out[f] + dc.delta0[f];
+        for (std::size_t k = 0; k < dc.fields.size(); ++k)
+          v += dc.slope[k][f] * (p.*(dc.fields[k]) - dc.centre[k]);
+        out[f] = v;
+      }
     }
   }
   profile_offsets(*this, out);

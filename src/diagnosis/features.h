@@ -76,6 +76,21 @@ struct Discrepancy {
   std::vector<double> centre;                 ///< their values at the centre
   std::vector<double> delta0;                 ///< full - reduced at the centre, per feature
   std::vector<std::vector<double>> slope;     ///< per field, per feature: d(full - reduced)/dp
+  /// Anchored cross terms with one mechanism (null: none), the model with it at the centre and
+  /// without it at a second point (the axis scans' reduced baseline fit, every mechanism at its
+  /// null): with s = (phi - mechanism_null) / (mechanism_centre - mechanism_null) in [0, 1],
+  /// discrepancy = Q(s) + sum_k slope_k(s) (p_k - ref_k(s)) over the other fields, where
+  /// slope_k(s) and ref_k(s) go linearly from slope_null / null_centre (s = 0) to slope /
+  /// centre (s = 1) (a field without slope_null keeps its slope) and Q(s) = delta_null + quad_a s
+  /// + quad_b s^2, chosen so that the surrogate has the full scenarios' value and slopes at
+  /// both points and the centre's slope in phi there; beyond the centre it goes on with that
+  /// slope. Built by full_scenario.cpp (diagnose_full).
+  double ModelParams::*mechanism = nullptr;
+  double mechanism_null = 0, mechanism_centre = 0;
+  std::vector<std::vector<double>> slope_null;  ///< per field (empty: none), per feature
+  std::vector<double> null_centre;              ///< per field: its value at the second point
+  std::vector<double> delta_null;               ///< per feature: full - reduced there
+  std::vector<double> quad_a, quad_b;           ///< per feature
 };
 
 struct FeatureSet {

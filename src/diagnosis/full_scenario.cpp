@@ -762,6 +762,11 @@ AxisScans scan_mechanism_axes(const FeatureSet& fs, const Round& r0, const Model
       base.start = base.q = centre;
       base.f_start = base.f = fp.front();
       jac_feat.assign(fp.begin() + 1, fp.begin() + static_cast<std::ptrdiff_t>(lead));
+      out.null_point = centre;
+      out.null_features = fp.front();
+      for (const ParameterInfo* pi : theta) out.null_directions.push_back(pi->name);
+      out.null_steps = jac_points;
+      out.null_step_features = jac_feat;
       todo.push_back(&base);
     }
     for (std::size_t i = 0; i < who.size(); ++i) {
@@ -930,7 +935,39 @@ Diagnosis diagnose_full(const Diagnosis& reduced, const ScenarioRunner& r, const
   ModelParams centre = reduced.rounds.front().base.model.params;
   if (reduced.full.done) full.seed(centre, reduced.full.baseline.sim);
 
+  // Full-minus-reduced slopes in one direction from the full runs f0 at a point and fk a step h
+  // away and the reduced model's r0 and rk there; each event-driven experiment's slopes shrunk
+  // as one pool (shrink_noisy_slopes), the factors appended to `factors` when given.
+  auto slopes_of = [&](const std::vector<double>& f0, const std::vector<double>& fk,
+                       const std::vector<double>& r0, const std::vector<double>& rk, double h,
+                       const std::string& dir, std::vector<FullIteration::SlopeShrink>* factors) {
+    std::vector<double> sl(fs.features.size(), 0.0);
+    for (std::size_t f = 0; f < fs.features.size(); ++f) {
+      const double d = ((fk[f] - f0[f]) - (rk[f] - r0[f])) / h;
+      if (std::isfinite(d)) sl[f] = d;
+    }
+    for (const Kind kd : {Kind::drop, Kind::slide}) {
+      std::vector<double> ev, noise;
+      std::vector<std::size_t> at;
+      for (std::size_t f = 0; f < fs.features.size(); ++f)
+        if (fs.features[f].kind == kd && event_driven(fs.features[f])) {
+          at.push_back(f);
+          ev.push_back(sl[f]);
+          noise.push_back(std::sqrt(2.0) * fs.features[f].sigma_single / std::abs(h));
+        }
+      if (at.empty()) continue;
+      const double c = shrink_noisy_slopes(ev, noise);
+      if (factors) factors->push_back({dir, kd, c});
+      for (std::size_t a = 0; a < at.size(); ++a) sl[at[a]] = ev[a];
+    }
+    return sl;
+  };
   std::map<std::string, std::vector<double>> slope_of;  // latest per direction, by name
+  // the same slopes without the mechanisms (at the reduced baseline fit, from the scans' runs):
+  // the surrogate's cross terms (Discrepancy::slope_null)
+  std::map<std::string, std::vector<double>> null_slope_of;
+  ModelParams null_point;          // that point
+  std::vector<double> null_delta;  // full - reduced there, per feature
   std::vector<Diagnosis> diags;
   FullStage st;
 
@@ -944,6 +981,20 @@ Diagnosis diagnose_full(const Diagnosis& reduced, const ScenarioRunner& r, const
     st.scans = sc.scans;
     st.scan_chosen = sc.chosen;
     centre = sc.centre;
+    if (!sc.null_features.empty()) {
+      const std::vector<double> r0 = fs.simulate(sc.null_point);
+      null_point = sc.null_point;
+      null_delta.resize(fs.features.size());
+      for (std::size_t f = 0; f < fs.features.size(); ++f)
+        null_delta[f] = sc.null_features[f] - r0[f];
+      for (std::size_t k = 0; k < sc.null_directions.size(); ++k) {
+        const ParameterInfo& i = info_of(sc.null_directions[k]);
+        const double h = sc.null_steps[k].*(i.field) - sc.null_point.*(i.field);
+        if (h == 0.0) continue;
+        null_slope_of[i.name] = slopes_of(sc.null_features, sc.null_step_features[k], r0,
+                                          fs.simulate(sc.null_steps[k]), h, i.name, nullptr);
+      }
+    }
   }
   for (int it = 0; it < so.max_iterations; ++it) {
     FullIteration iter;
@@ -983,25 +1034,8 @@ Diagnosis diagnose_full(const Diagnosis& reduced, const ScenarioRunner& r, const
       const ParameterInfo& i = info_of(dirs[k]);
       const double h = pts[k + 1].*(i.field) - centre.*(i.field);
       const std::vector<double> rk = fs.simulate(pts[k + 1]);
-      std::vector<double> sl(fs.features.size(), 0.0);
-      for (std::size_t f = 0; f < fs.features.size(); ++f) {
-        const double d = ((ff[k + 1][f] - ff[0][f]) - (rk[f] - rc[f])) / h;
-        if (std::isfinite(d)) sl[f] = d;
-      }
-      // each event-driven experiment's slopes shrunk as one pool
-      for (const Kind kd : {Kind::drop, Kind::slide}) {
-        std::vector<double> ev, noise;
-        std::vector<std::size_t> at;
-        for (std::size_t f = 0; f < fs.features.size(); ++f)
-          if (fs.features[f].kind == kd && event_driven(fs.features[f])) {
-            at.push_back(f);
-            ev.push_back(sl[f]);
-            noise.push_back(std::sqrt(2.0) * fs.features[f].sigma_single / std::abs(h));
-          }
-        if (at.empty()) continue;
-        iter.event_slope_factor.push_back({dirs[k], kd, shrink_noisy_slopes(ev, noise)});
-        for (std::size_t a = 0; a < at.size(); ++a) sl[at[a]] = ev[a];
-      }
+      const std::vector<double> sl =
+          slopes_of(ff[0], ff[k + 1], rc, rk, h, dirs[k], &iter.event_slope_factor);
       slope_of[i.name] = sl;
     }
     for (const auto& [name, sl] : slope_of) {
@@ -1009,6 +1043,49 @@ Diagnosis diagnose_full(const Diagnosis& reduced, const ScenarioRunner& r, const
       dc->fields.push_back(i.field);
       dc->centre.push_back(centre.*(i.field));
       dc->slope.push_back(sl);
+    }
+    // Cross terms with the one mechanism (of those the user's model leaves off) on at the centre:
+    // there the slopes are the model's with it, and a first-order surrogate would carry them to
+    // its null (on the 5-replicate twin the slide's slope in plasticity, measured at 2.88 J/m^2
+    // where plasticity sets the adhesive contact, made plasticity what imitates adhesion on the
+    // slide at the baseline without it).
+    const Mechanism* on = nullptr;
+    int n_on = 0;
+    for (const Mechanism& m : mechanisms())
+      if (has_counterpart(m.parameter.name) &&
+          std::find(user.on.begin(), user.on.end(), m.name) == user.on.end() &&
+          centre.*(m.parameter.field) != m.null_value) {
+        on = &m;
+        ++n_on;
+      }
+    if (n_on == 1 && !null_delta.empty() && slope_of.count(on->parameter.name)) {
+      dc->mechanism = on->parameter.field;
+      dc->mechanism_null = on->null_value;
+      dc->mechanism_centre = centre.*(on->parameter.field);
+      const double dphi = dc->mechanism_centre - dc->mechanism_null;
+      for (const auto& entry : slope_of) {
+        const auto found = null_slope_of.find(entry.first);
+        dc->slope_null.push_back(found != null_slope_of.end() ? found->second
+                                                              : std::vector<double>{});
+        dc->null_centre.push_back(null_point.*(info_of(entry.first).field));
+      }
+      const std::vector<double>& sl_phi = slope_of[on->parameter.name];
+      const std::size_t nf = fs.features.size();
+      dc->delta_null.resize(nf);
+      dc->quad_a.resize(nf);
+      dc->quad_b.resize(nf);
+      for (std::size_t f = 0; f < nf; ++f) {
+        // Q(1) = delta0, and Q'(1) such that the slope in phi at the centre is the measured one
+        dc->delta_null[f] = std::isfinite(null_delta[f]) ? null_delta[f] : dc->delta0[f];
+        double g = sl_phi[f] * dphi;
+        for (std::size_t k = 0; k < dc->fields.size(); ++k)
+          if (dc->fields[k] != dc->mechanism)
+            g += dc->slope[k][f] * (dc->centre[k] - dc->null_centre[k]);
+        const double d = dc->delta0[f] - dc->delta_null[f];
+        dc->quad_b[f] = g - d;
+        dc->quad_a[f] = d - dc->quad_b[f];
+      }
+      iter.cross_terms_with = on->name;
     }
     FeatureSet sur = fs;
     int dropped = 0;
@@ -1026,7 +1103,12 @@ Diagnosis diagnose_full(const Diagnosis& reduced, const ScenarioRunner& r, const
     sur.notes.push_back(
         "diagnosed on the reduced model corrected to the full scenarios to first "
         "order at iteration " +
-        std::to_string(it + 1) + "'s centre");
+        std::to_string(it + 1) + "'s centre" +
+        (iter.cross_terms_with.empty()
+             ? std::string()
+             : ", and anchored without " + iter.cross_terms_with +
+                   " at the reduced baseline fit (value and slopes of both points, interpolated "
+                   "in its parameter)"));
     iter.chi2_centre = chi2_against(sur, ff[0], false);
     Model mi = user;
     mi.params = centre;

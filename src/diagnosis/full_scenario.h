@@ -151,6 +151,14 @@ struct AxisScans {
   std::vector<FullAxisScan> scans;  ///< one per scanned candidate, in catalogue order
   int chosen = -1;                  ///< the scan holding the lowest point (-1: the baseline)
   ModelParams centre;               ///< the lowest point: the first centre
+  /// The full scenarios at the reduced baseline fit (every mechanism at its null) and one step
+  /// away in each profiled parameter's direction (null_directions; null_steps[k] the point,
+  /// null_step_features[k] its features): the slopes of the model without the mechanisms.
+  ModelParams null_point;
+  std::vector<double> null_features;
+  std::vector<std::string> null_directions;
+  std::vector<ModelParams> null_steps;
+  std::vector<std::vector<double>> null_step_features;
 };
 
 /// The full stage's axis scans: every candidate of `r0` (the reduced stage's first round) whose

@@ -186,6 +186,7 @@ nlohmann::json to_json(const Diagnosis& d) {
       its.push_back({{"centre", shared(x.centre)},
                      {"directions", x.directions},
                      {"event_slope_factor", factors(x.event_slope_factor)},
+                     {"cross_terms_with", x.cross_terms_with},
                      {"chi2_full_centre", x.chi2_centre},
                      {"verdict", x.verdict},
                      {"accepted", x.accepted},

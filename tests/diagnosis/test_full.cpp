@@ -7,6 +7,7 @@
 #include <cmath>
 #include <fstream>
 #include <iterator>
+#include <limits>
 #include <memory>
 #include <random>
 
@@ -997,5 +998,80 @@ TEST(DiagnosisFull, NoisySlopesOfEventsShrinkTowardsTheReducedModel) {
       for (std::size_t i = 0; i < 9; ++i) shrunk += std::pow((x[i] - truth[i]) / sd[i], 2);
     }
     EXPECT_LT(shrunk, (real == 0.0 ? 0.2 : 0.92) * raw);
+  }
+}
+
+TEST(DiagnosisFull, DiscrepancyCrossTermsFollowTheMechanism) {
+  // The full scenarios measured at two points: at the centre (surface energy 1.0 J/m^2,
+  // friction c) the discrepancy is 0.01 with slopes 0.5 per unit friction and 0.2 per J/m^2; at
+  // the second point (surface energy 0, friction c - 0.1) it is -0.03 with a friction slope of
+  // 0.1. The anchored surrogate has the value and both slopes of the centre there, the value
+  // and the friction slope of the second point there, the friction slope 0.3 halfway, and past
+  // the centre goes on with the centre's slopes.
+  const FeatureSet plain = build_features(synthesize(clean_spec()), Holdout::none);
+  const ModelParams c = clean_spec().truth;  // surface energy 1.0
+  ModelParams z = c;
+  z.surface_energy = 0.0;
+  z.static_friction -= 0.1;
+  const std::size_t n = plain.features.size();
+  auto dc = std::make_shared<Discrepancy>();
+  dc->fields = {&ModelParams::static_friction, &ModelParams::surface_energy};
+  dc->centre = {c.static_friction, c.surface_energy};
+  dc->delta0.assign(n, 0.01);
+  dc->slope = {std::vector<double>(n, 0.5), std::vector<double>(n, 0.2)};
+  dc->mechanism = &ModelParams::surface_energy;
+  dc->mechanism_null = 0.0;
+  dc->mechanism_centre = c.surface_energy;
+  dc->slope_null = {std::vector<double>(n, 0.1), {}};
+  dc->null_centre = {z.static_friction, 0.0};
+  dc->delta_null.assign(n, -0.03);
+  // as diagnose_full sets them: Q(1) = delta0, Q'(1) = 0.2 * 1.0 + 0.5 * (c - z) in friction
+  const double g = 0.2 * 1.0 + 0.5 * 0.1, d = 0.01 - -0.03;
+  dc->quad_b.assign(n, g - d);
+  dc->quad_a.assign(n, d - (g - d));
+  FeatureSet sur = plain;
+  sur.discrepancy = dc;
+  const double h = 1e-4;
+  auto at = [&](ModelParams p) { return std::make_pair(plain.simulate(p), sur.simulate(p)); };
+  auto check = [&](const ModelParams& p, double value, double d_friction, double d_energy) {
+    ModelParams pf = p, pe = p;
+    pf.static_friction += h;
+    pe.surface_energy += h;
+    const auto [r, s0] = at(p);
+    const auto [rf, sf] = at(pf);
+    const auto [re, se] = at(pe);
+    for (std::size_t i = 0; i < n; ++i) {
+      if (plain.features[i].n_fit == 0 || !std::isfinite(r[i]) || !std::isfinite(rf[i]) ||
+          !std::isfinite(re[i]))
+        continue;
+      if (std::isfinite(value)) {
+        EXPECT_NEAR(s0[i] - r[i], value, 1e-12) << plain.features[i].name;
+      }
+      EXPECT_NEAR(((sf[i] - rf[i]) - (s0[i] - r[i])) / h, d_friction, 1e-6);
+      if (std::isfinite(d_energy)) {
+        EXPECT_NEAR(((se[i] - re[i]) - (s0[i] - r[i])) / h, d_energy, 1e-3);
+      }
+    }
+  };
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  {
+    SCOPED_TRACE("centre");
+    check(c, 0.01, 0.5, 0.2);
+  }
+  {
+    SCOPED_TRACE("second point");
+    check(z, -0.03, 0.1, nan);
+  }
+  ModelParams half = c;
+  half.surface_energy = 0.5;
+  {
+    SCOPED_TRACE("halfway");
+    check(half, nan, 0.3, nan);
+  }
+  ModelParams past = c;
+  past.surface_energy = 1.5;
+  {
+    SCOPED_TRACE("past the centre");
+    check(past, 0.01 + 0.2 * 0.5, 0.5, 0.2);
   }
 }

@@ -47,7 +47,7 @@ Outcome diagnose_full_twin(const std::string& example) {
 // The 5-replicate full twin: adhesion concealed (the reduced model alone names nothing), the
 // full stage names it and the full-scenario test confirms it on fresh beds, with the surface
 // energy within 25 % of the truth and the held-out fit improved beyond its noise. Friction is
-// not asserted: the stage ends at 0.147 against 0.10 (diagnosis README, what is not done).
+// not asserted: the stage ends at 0.151 against 0.10 (diagnosis README, what is not done).
 TEST(DiagnosisFullTwins, ConcealedAdhesionIsConfirmedOnTheFiveReplicateTwin) {
   const Outcome o = diagnose_full_twin("adhesion_concealed_full5");
   const Diagnosis& d = o.d;
@@ -63,6 +63,21 @@ TEST(DiagnosisFullTwins, ConcealedAdhesionIsConfirmedOnTheFiveReplicateTwin) {
   EXPECT_GT(st.holdout_lo, 0.0);
   EXPECT_LT(st.chi2_final_holdout, st.chi2_base_holdout);
   EXPECT_LT(st.p, 0.01);
+  // the concealment, as the user reads it: on the slide, friction stands in for adhesion (the
+  // baseline without adhesion holds the seed by a friction well above the truth's, lowered once
+  // adhesion is modelled); plasticity, which holds nothing on the slide without adhesion, is not
+  // named
+  std::string slide_sentence;
+  for (const std::string& c : d.concealment)
+    if (c.find("concealed in the slide recordings") != std::string::npos) slide_sentence = c;
+  EXPECT_NE(slide_sentence.find("static_friction imitates it"), std::string::npos)
+      << slide_sentence;
+  const double mu = o.truth["static_friction"].get<double>();
+  const Fit& base = d.rounds.front().base;
+  for (std::size_t i = 0; i < base.free.size(); ++i) {
+    if (base.free[i] != "static_friction") continue;
+    EXPECT_GT(base.value[i], 2.0 * mu);
+  }
   // its repose recording (held out; three fills per point): the pile at the ci size does not
   // tell the two test points apart, and the point with adhesion agrees with it
   ASSERT_TRUE(d.repose.done);
