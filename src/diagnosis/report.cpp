@@ -679,6 +679,16 @@ void write_report(const Diagnosis& d, const std::filesystem::path& dir) {
            "noise sd sqrt(2) x one replicate's scatter / step) by one James-Stein factor per "
            "direction and experiment, 0 meaning the reduced model's slopes ("
         << shrunk << ").\n";
+    std::string anchored;
+    for (std::size_t i = 0; i < st.iterations.size(); ++i)
+      if (!st.iterations[i].cross_terms_with.empty())
+        anchored += (anchored.empty() ? "" : ", ") + std::to_string(i + 1) + " (without " +
+                    st.iterations[i].cross_terms_with + ")";
+    if (!anchored.empty())
+      m << "\nIterations anchored at the reduced baseline fit as well, the full runs there "
+           "without the mechanism on (value and slopes interpolated in its parameter between "
+           "that point and the centre): "
+        << anchored << ".\n";
     if (!st.tested.empty())
       m << "\nFull-scenario test of the accepted mechanism(s): the best full-scenario point "
            "with them (surface energy "
