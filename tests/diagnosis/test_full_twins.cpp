@@ -1,5 +1,5 @@
 // The full-scenario twins of src/diagnosis/examples, diagnosed end to end as `diagnose --full`
-// does, with the scenario executables of this build. Label `long`: 490 s and 199 s on the idle
+// does, with the scenario executables of this build. Label `long`: 494 s and 197 s on the idle
 // 2-core machine (the first 276 ci runs), and 86 s for the repose check's real runs, so they are
 // not in the default test command or CI (`ctest --test-dir build -L long`). The truth (truth.json)
 // is read for the assertions only.
