@@ -722,6 +722,37 @@ std::vector<double> FeatureSet::simulate(const ModelParams& p) const {
   return out;
 }
 
+void Discrepancy::anchor(double ModelParams::*phi, double phi_null, const ModelParams& second,
+                         const std::vector<double>& delta,
+                         const std::vector<std::vector<double>>& slopes_there) {
+  std::size_t k_phi = fields.size();
+  for (std::size_t k = 0; k < fields.size(); ++k)
+    if (fields[k] == phi) k_phi = k;
+  if (k_phi == fields.size()) return;  // no slope in phi: stays first-order
+  mechanism = phi;
+  mechanism_null = phi_null;
+  mechanism_centre = centre[k_phi];
+  slope_null = slopes_there;
+  slope_null.resize(fields.size());
+  null_centre.clear();
+  for (double ModelParams::*f : fields) null_centre.push_back(second.*f);
+  const double dphi = mechanism_centre - mechanism_null;
+  const std::size_t nf = delta0.size();
+  delta_null.resize(nf);
+  quad_a.resize(nf);
+  quad_b.resize(nf);
+  for (std::size_t f = 0; f < nf; ++f) {
+    // Q(1) = delta0, and Q'(1) such that the slope in phi at the centre is the measured one
+    delta_null[f] = std::isfinite(delta[f]) ? delta[f] : delta0[f];
+    double g = slope[k_phi][f] * dphi;
+    for (std::size_t k = 0; k < fields.size(); ++k)
+      if (k != k_phi) g += slope[k][f] * (centre[k] - null_centre[k]);
+    const double d = delta0[f] - delta_null[f];
+    quad_b[f] = g - d;
+    quad_a[f] = d - quad_b[f];
+  }
+}
+
 std::vector<double> feature_correlation(const FeatureSet& fs) {
   const std::size_t n = fs.features.size();
   std::vector<double> r(n * n, 0.0);

@@ -84,13 +84,22 @@ struct Discrepancy {
   /// centre (s = 1) (a field without slope_null keeps its slope) and Q(s) = delta_null + quad_a s
   /// + quad_b s^2, chosen so that the surrogate has the full scenarios' value and slopes at
   /// both points and the centre's slope in phi there; beyond the centre it goes on with that
-  /// slope. Built by full_scenario.cpp (diagnose_full).
+  /// slope. Set by anchor().
   double ModelParams::*mechanism = nullptr;
   double mechanism_null = 0, mechanism_centre = 0;
   std::vector<std::vector<double>> slope_null;  ///< per field (empty: none), per feature
   std::vector<double> null_centre;              ///< per field: its value at the second point
   std::vector<double> delta_null;               ///< per feature: full - reduced there
   std::vector<double> quad_a, quad_b;           ///< per feature
+
+  /// Anchors this first-order discrepancy (fields, centre, delta0 and slope set; `phi` one of
+  /// the fields, away from `phi_null` at the centre) at a second point without the mechanism:
+  /// `second` the parameters there (phi at phi_null), `delta` full - reduced there per feature
+  /// (a non-finite one takes delta0), `slopes_there` per field (empty: none measured, the
+  /// centre's is kept). Sets the cross-term members above.
+  void anchor(double ModelParams::*phi, double phi_null, const ModelParams& second,
+              const std::vector<double>& delta,
+              const std::vector<std::vector<double>>& slopes_there);
 };
 
 struct FeatureSet {

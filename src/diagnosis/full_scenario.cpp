@@ -936,8 +936,9 @@ Diagnosis diagnose_full(const Diagnosis& reduced, const ScenarioRunner& r, const
   if (reduced.full.done) full.seed(centre, reduced.full.baseline.sim);
 
   // Full-minus-reduced slopes in one direction from the full runs f0 at a point and fk a step h
-  // away and the reduced model's r0 and rk there; each event-driven experiment's slopes shrunk
-  // as one pool (shrink_noisy_slopes), the factors appended to `factors` when given.
+  // away and the reduced model's r0 and rk there; each experiment's event-driven slopes (those
+  // of event_driven features) shrunk as one pool (shrink_noisy_slopes), the factors appended to
+  // `factors` when given.
   auto slopes_of = [&](const std::vector<double>& f0, const std::vector<double>& fk,
                        const std::vector<double>& r0, const std::vector<double>& rk, double h,
                        const std::string& dir, std::vector<FullIteration::SlopeShrink>* factors) {
@@ -946,7 +947,7 @@ Diagnosis diagnose_full(const Diagnosis& reduced, const ScenarioRunner& r, const
       const double d = ((fk[f] - f0[f]) - (rk[f] - r0[f])) / h;
       if (std::isfinite(d)) sl[f] = d;
     }
-    for (const Kind kd : {Kind::drop, Kind::slide}) {
+    for (const Kind kd : {Kind::compression, Kind::drop, Kind::slide, Kind::repose}) {
       std::vector<double> ev, noise;
       std::vector<std::size_t> at;
       for (std::size_t f = 0; f < fs.features.size(); ++f)
@@ -1059,32 +1060,12 @@ Diagnosis diagnose_full(const Diagnosis& reduced, const ScenarioRunner& r, const
         ++n_on;
       }
     if (n_on == 1 && !null_delta.empty() && slope_of.count(on->parameter.name)) {
-      dc->mechanism = on->parameter.field;
-      dc->mechanism_null = on->null_value;
-      dc->mechanism_centre = centre.*(on->parameter.field);
-      const double dphi = dc->mechanism_centre - dc->mechanism_null;
+      std::vector<std::vector<double>> there;  // per field of dc, in slope_of's order
       for (const auto& entry : slope_of) {
         const auto found = null_slope_of.find(entry.first);
-        dc->slope_null.push_back(found != null_slope_of.end() ? found->second
-                                                              : std::vector<double>{});
-        dc->null_centre.push_back(null_point.*(info_of(entry.first).field));
+        there.push_back(found != null_slope_of.end() ? found->second : std::vector<double>{});
       }
-      const std::vector<double>& sl_phi = slope_of[on->parameter.name];
-      const std::size_t nf = fs.features.size();
-      dc->delta_null.resize(nf);
-      dc->quad_a.resize(nf);
-      dc->quad_b.resize(nf);
-      for (std::size_t f = 0; f < nf; ++f) {
-        // Q(1) = delta0, and Q'(1) such that the slope in phi at the centre is the measured one
-        dc->delta_null[f] = std::isfinite(null_delta[f]) ? null_delta[f] : dc->delta0[f];
-        double g = sl_phi[f] * dphi;
-        for (std::size_t k = 0; k < dc->fields.size(); ++k)
-          if (dc->fields[k] != dc->mechanism)
-            g += dc->slope[k][f] * (dc->centre[k] - dc->null_centre[k]);
-        const double d = dc->delta0[f] - dc->delta_null[f];
-        dc->quad_b[f] = g - d;
-        dc->quad_a[f] = d - dc->quad_b[f];
-      }
+      dc->anchor(on->parameter.field, on->null_value, null_point, null_delta, there);
       iter.cross_terms_with = on->name;
     }
     FeatureSet sur = fs;

@@ -1019,16 +1019,10 @@ TEST(DiagnosisFull, DiscrepancyCrossTermsFollowTheMechanism) {
   dc->centre = {c.static_friction, c.surface_energy};
   dc->delta0.assign(n, 0.01);
   dc->slope = {std::vector<double>(n, 0.5), std::vector<double>(n, 0.2)};
-  dc->mechanism = &ModelParams::surface_energy;
-  dc->mechanism_null = 0.0;
-  dc->mechanism_centre = c.surface_energy;
-  dc->slope_null = {std::vector<double>(n, 0.1), {}};
-  dc->null_centre = {z.static_friction, 0.0};
-  dc->delta_null.assign(n, -0.03);
-  // as diagnose_full sets them: Q(1) = delta0, Q'(1) = 0.2 * 1.0 + 0.5 * (c - z) in friction
-  const double g = 0.2 * 1.0 + 0.5 * 0.1, d = 0.01 - -0.03;
-  dc->quad_b.assign(n, g - d);
-  dc->quad_a.assign(n, d - (g - d));
+  dc->anchor(&ModelParams::surface_energy, 0.0, z, std::vector<double>(n, -0.03),
+             {std::vector<double>(n, 0.1), {}});
+  EXPECT_EQ(dc->mechanism_centre, c.surface_energy);
+  EXPECT_EQ(dc->null_centre, (std::vector<double>{z.static_friction, 0.0}));
   FeatureSet sur = plain;
   sur.discrepancy = dc;
   const double h = 1e-4;
@@ -1073,5 +1067,14 @@ TEST(DiagnosisFull, DiscrepancyCrossTermsFollowTheMechanism) {
   {
     SCOPED_TRACE("past the centre");
     check(past, 0.01 + 0.2 * 0.5, 0.5, 0.2);
+  }
+  // and the centre's slope in surface energy from below too, where the quadratic holds it
+  ModelParams below = c;
+  below.surface_energy -= h;
+  const auto [r, s0] = at(c);
+  const auto [rb, sb] = at(below);
+  for (std::size_t i = 0; i < n; ++i) {
+    if (plain.features[i].n_fit == 0 || !std::isfinite(r[i]) || !std::isfinite(rb[i])) continue;
+    EXPECT_NEAR(((s0[i] - r[i]) - (sb[i] - rb[i])) / h, 0.2, 1e-3) << plain.features[i].name;
   }
 }
