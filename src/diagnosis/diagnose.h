@@ -286,6 +286,37 @@ struct BedEffect {
   int features_left_out = 0;           ///< fitted features some test run did not produce
 };
 
+/// The recordings' replicate scatter against the full runs' on the test's fresh beds, per
+/// feature. Both are draws of the bed's packing and the seed's orientation, and under the
+/// test's hypothesis (the model is the experiment's physics) a replicate is such a run plus
+/// what the lab adds (measurement noise, seed-to-seed variation): its variance is at least a
+/// run's. With four or five replicates a variance is poorly known (with 3 degrees of freedom
+/// its estimate is below a third of the true one with probability 0.2), so where the runs
+/// scatter more than the recordings, the estimate of the two variances under that order is
+/// their pooled one (degree-of-freedom weights; the order-restricted maximum likelihood), and
+/// every sigma of the feature from the test's runs on (the test's, the intervals', the
+/// profiles', the evaluated sets') is multiplied by its factor: widened, never narrowed. The
+/// search's own chi^2 keep the recordings' sigmas. Why: on the 5-replicate full twin the
+/// recordings' 4 fitted replicates of the force at 0.7 mm on unloading scatter by 1.6 mN (1.9
+/// with the t factor of its 7 degrees of freedom), the test's runs by 2.4 mN and the truth's own
+/// 5 runs by 5.7 mN; that one feature gave 23 of the truth's chi^2 of 45.4 and put the truth
+/// outside the tested point's joint 95 % region (p 2e-4; with the check, 35.8 and p 0.012).
+struct ScatterCheck {
+  struct Row {
+    std::size_t feature = 0;   ///< index into the feature set
+    double sd_recorded = 0;    ///< one replicate's scatter, without its t factor
+    double dof_recorded = 0;   ///< Feature::scatter_dof
+    double sd_runs = 0;        ///< the runs' about their point's mean, pooled over the points
+    double p = 1, p_holm = 1;  ///< F test that the runs scatter more than the recordings
+    double factor = 1;         ///< the feature's sigmas are multiplied by it (>= 1)
+  };
+  bool done = false;
+  int points = 0, beds = 0, dof_runs = 0;  ///< test points, runs each, pooled dof of the runs
+  std::vector<Row> rows;                   ///< every feature checked, in feature order
+  int widened() const;                     ///< rows with factor > 1
+  int flagged(double alpha) const;         ///< rows with p_holm < alpha
+};
+
 /// The test point's own intervals, from the full scenarios: their Jacobian at the point from
 /// finite differences on the test's fresh beds (each step's runs on the same beds as the
 /// point's, so that a bed's packing cancels in the difference; the mean over the beds), its
@@ -362,8 +393,9 @@ struct FullEvaluation {
   ModelParams params;
   int runs = 0;  ///< scenario runs made for it (0 when reused)
   /// chi^2 of the mean over the test's beds with the test's sigmas, fitted and held-out
-  /// features (the test's chi2_final), and with the search's sigmas beside the tested point's
-  /// (the profiles' chi^2), each over the features both produced
+  /// features (the test's chi2_final), and with the search's single-run sigmas beside the
+  /// tested point's (the profiles' chi^2), each over the features both produced; every sigma
+  /// widened by the scatter check (ScatterCheck)
   double chi2 = 0, chi2_holdout = 0, chi2_search_sigmas = 0, chi2_point_search_sigmas = 0;
   /// Its likelihood ratio against the tested point with the test's sigmas (chi2 minus the
   /// test's chi2_final, 0 when it fits better) and the p of chi^2 with as many degrees of
@@ -371,6 +403,14 @@ struct FullEvaluation {
   /// joint 95 % region of the full-scenario fit about the point (naive, no sandwich)
   double lr = 0, p_joint = 1;
   int dof = 0;
+  /// The same comparison with each point's own scatter (own_scatter_deviance): the noise of a
+  /// feature can depend on the parameters (on the 5-replicate full twin the force at 0.7 mm on
+  /// unloading scatters by 5.7 mN over 5 beds at the truth, 2.4 mN at the tested point), and
+  /// one sigma for both points, estimated at the tested ones, favours the point it was
+  /// estimated at. The Gaussian deviances (own_scatter_deviance) of the set and
+  /// of the tested point, their difference (0 when the set fits better) and its p as above.
+  bool own_scatter = false;  ///< computed (test_beds > 1)
+  double deviance_own = 0, deviance_point_own = 0, lr_own = 0, p_joint_own = 1;
 };
 
 struct FullStage {
@@ -403,6 +443,7 @@ struct FullStage {
   double holdout_gain = 0, holdout_sd = 0, holdout_lo = 0, holdout_hi = 0;  ///< as Refit's
   bool accepted = false;
   std::vector<std::string> reasons;  ///< failed criteria
+  ScatterCheck scatter;   ///< the recordings' scatter against the test's runs (test_beds > 1)
   BedEffect bed;          ///< the search bed's effect on the surrogate's intervals (test_beds > 1)
   FullInterval interval;  ///< the test point's full-scenario intervals (test_beds > 1)
   /// Their profiles: along the least determined combination first (FullStageOptions::ridge),

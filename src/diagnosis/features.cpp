@@ -308,7 +308,7 @@ void assign_scatter(std::vector<Feature>& fs, const std::vector<std::vector<doub
   //     condition: its loading forces share the bed's stiffness scatter), as before.
   // Only the excess over the measurement floor is pooled; the floor is each feature's own.
   // Nothing here reads a measurement model: it holds for lab data as for twins.
-  constexpr double kPriorDof = 4.0;
+  constexpr double kPriorDof = kScatterPriorDof;
   const std::size_t n = fs.size();
   std::vector<double> s2(n, kNaN), mean(n, kNaN), dof(n, 0.0);
   for (std::size_t f = 0; f < n; ++f) {
@@ -394,6 +394,7 @@ void assign_scatter(std::vector<Feature>& fs, const std::vector<std::vector<doub
     // three replicates (without it the null case over-flags the phases).
     const double nu = d + kPriorDof;
     var *= nu / (nu - 2.0);
+    ft.scatter_dof = nu;
     ft.sigma_single = std::sqrt(std::max(var, ft.floor * ft.floor));
     ft.sigma = ft.sigma_single / std::sqrt(std::max(ft.n_fit, 1));
     if (ft.n_holdout > 0) ft.sigma_holdout = ft.sigma_single / std::sqrt(ft.n_holdout);

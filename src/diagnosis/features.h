@@ -37,6 +37,10 @@ struct Feature {
   double sigma = 0;                     ///< standard error of that mean
   double sigma_single = 0;              ///< scatter of one replicate
   double floor = 0;                     ///< measurement floor of one replicate
+  /// Degrees of freedom of sigma_single's variance: its own (fitted replicates - 1) and the
+  /// pooled prior's (kScatterPriorDof); sigma_single carries the t factor nu / (nu - 2) of
+  /// them. 0: not estimated from replicates (set by hand).
+  double scatter_dof = 0;
   int n_fit = 0;
   double observed_holdout = 0;  ///< mean over held-out replicates (n_holdout > 0)
   double sigma_holdout = 0;
@@ -140,6 +144,10 @@ std::vector<double> feature_correlation(const FeatureSet& fs);
 /// Whether the replicate scatter of a feature type is pooled relative to the feature's value
 /// (compression forces, bounce apexes) or absolutely (times, accelerations, roll-out, angles).
 bool scatter_is_relative(Kind kind, const std::string& type);
+
+/// The weight, in degrees of freedom, of the pooled scatter a feature's own replicate variance
+/// is shrunk towards (assign_scatter).
+inline constexpr double kScatterPriorDof = 4.0;
 
 /// Each feature's scatter (sigma_single, sigma, sigma_holdout) from its fitted replicate values
 /// `reps` (one vector per feature of `fs`): its own variance shrunk towards the variance of its

@@ -1086,6 +1086,96 @@ std::vector<double> search_noise_covariance(const FeatureSet& sur, const Feature
   return noise;
 }
 
+int ScatterCheck::widened() const {
+  return static_cast<int>(
+      std::count_if(rows.begin(), rows.end(), [](const Row& r) { return r.factor > 1.0; }));
+}
+
+int ScatterCheck::flagged(double alpha) const {
+  return static_cast<int>(
+      std::count_if(rows.begin(), rows.end(), [alpha](const Row& r) { return r.p_holm < alpha; }));
+}
+
+ScatterCheck check_scatter(const FeatureSet& fs, const std::vector<std::vector<double>>& each,
+                           int beds) {
+  if (beds < 2 || each.empty() || each.size() % static_cast<std::size_t>(beds) != 0)
+    throw std::invalid_argument("check_scatter: needs two or more runs per point (" +
+                                std::to_string(beds) + " for " + std::to_string(each.size()) +
+                                " runs)");
+  ScatterCheck c;
+  c.beds = beds;
+  c.points = static_cast<int>(each.size()) / beds;
+  c.dof_runs = c.points * (beds - 1);
+  const auto b = static_cast<std::size_t>(beds);
+  const std::vector<std::vector<double>> means =
+      means_per_point(each, static_cast<std::size_t>(c.points), beds);
+  std::vector<double> p;
+  for (std::size_t f = 0; f < fs.features.size(); ++f) {
+    const Feature& ft = fs.features[f];
+    const double nu = ft.scatter_dof;
+    if ((ft.n_fit == 0 && ft.n_holdout == 0) || !(nu > 2.0) || !(ft.sigma_single > 0.0)) continue;
+    double ss = 0;
+    bool all = true;
+    for (std::size_t r = 0; r < each.size(); ++r) {
+      const double dev = each[r][f] - means[r / b][f];
+      all = all && std::isfinite(dev);
+      ss += dev * dev;
+    }
+    if (!all) continue;
+    ScatterCheck::Row row;
+    row.feature = f;
+    row.dof_recorded = nu;
+    // sigma_single^2 carries the t factor nu / (nu - 2) (assign_scatter)
+    const double s2_rec = ft.sigma_single * ft.sigma_single * (nu - 2.0) / nu;
+    const double s2_run = ss / c.dof_runs;
+    row.sd_recorded = std::sqrt(s2_rec);
+    row.sd_runs = std::sqrt(s2_run);
+    row.p = f_upper(s2_run / s2_rec, c.dof_runs, nu);
+    if (s2_run > s2_rec) {
+      const double n = nu + c.dof_runs;
+      const double pooled = (nu * s2_rec + c.dof_runs * s2_run) / n * n / (n - 2.0);
+      row.factor = std::max(std::sqrt(pooled) / ft.sigma_single, 1.0);
+    }
+    c.rows.push_back(row);
+    p.push_back(row.p);
+  }
+  const std::vector<double> ph = holm(p);
+  for (std::size_t i = 0; i < c.rows.size(); ++i) c.rows[i].p_holm = ph[i];
+  c.done = true;
+  return c;
+}
+
+void widen_scatter(FeatureSet& fs, const ScatterCheck& c) {
+  for (const ScatterCheck::Row& r : c.rows) {
+    if (r.feature >= fs.features.size())
+      throw std::invalid_argument("widen_scatter: the check has more features than the set");
+    Feature& f = fs.features[r.feature];
+    f.sigma *= r.factor;
+    f.sigma_single *= r.factor;
+    f.sigma_holdout *= r.factor;
+  }
+}
+
+double own_scatter_deviance(const FeatureSet& test, const FeatureSet& recorded,
+                            const std::vector<std::vector<double>>& runs,
+                            const std::vector<const std::vector<double>*>& also) {
+  if (recorded.features.size() != test.features.size())
+    throw std::invalid_argument("own_scatter_deviance: one recorded feature per feature");
+  FeatureSet own = test;
+  widen_scatter(own, check_scatter(recorded, runs, static_cast<int>(runs.size())));
+  const std::vector<double> m = mean_of_runs(runs);
+  double dev = 0;
+  for (std::size_t f = 0; f < own.features.size(); ++f) {
+    const Feature& ft = own.features[f];
+    bool all = ft.n_fit > 0 && std::isfinite(m[f]) && ft.sigma > 0.0;
+    for (const std::vector<double>* a : also) all = all && std::isfinite((*a)[f]);
+    if (!all) continue;
+    const double z = (ft.observed - m[f]) / ft.sigma;
+    dev += z * z + 2.0 * std::log(ft.sigma / test.features[f].sigma);
+  }
+  return dev;
+}
+
 BedEffect bed_effect(const FeatureSet& sur, const FeatureSet& recorded, const Fit& fit,
                      const std::vector<std::vector<double>>& each, int beds, int search_beds,
                      std::vector<double>* noise_cov) {
@@ -1710,9 +1800,24 @@ Diagnosis diagnose_full(const Diagnosis& reduced, const ScenarioRunner& r, const
     std::vector<std::vector<double>> each;
     const std::vector<std::vector<double>> fb =
         full.on_beds({st.baseline, st.final_point}, so.test_beds, "test", &same, &each);
+    // from here on, each feature's scatter is at least the test's runs' (ScatterCheck)
+    FeatureSet sur_t = sur, recorded_t = reduced.features;
     std::vector<double> noise;  // the search's noise covariance (search_noise_covariance)
-    if (so.test_beds > 1)
-      st.bed = bed_effect(sur, reduced.features, d.final_fit, each, so.test_beds, beds, &noise);
+    if (so.test_beds > 1) {
+      st.scatter = check_scatter(sur, each, so.test_beds);
+      widen_scatter(sur_t, st.scatter);
+      widen_scatter(recorded_t, st.scatter);
+      const auto widest =
+          std::max_element(st.scatter.rows.begin(), st.scatter.rows.end(),
+                           [](const auto& x, const auto& y) { return x.factor < y.factor; });
+      if (st.scatter.widened() > 0)
+        say("full-scenario test: " + std::to_string(st.scatter.widened()) + " of " +
+            std::to_string(st.scatter.rows.size()) +
+            " features' sigmas widened to the runs' scatter on the fresh beds (most: " +
+            sur.features[widest->feature].condition + ", " + sur.features[widest->feature].name +
+            ", x" + io::format_double(std::round(widest->factor * 100) / 100) + ")");
+      st.bed = bed_effect(sur_t, recorded_t, d.final_fit, each, so.test_beds, beds, &noise);
+    }
     if (so.test_beds > 1 && so.intervals) {
       // the test point's full-scenario intervals: a step in each of its fitted parameters on
       // the same fresh beds
@@ -1737,7 +1842,7 @@ Diagnosis diagnose_full(const Diagnosis& reduced, const ScenarioRunner& r, const
       full.on_beds(steps, so.test_beds, "test_slopes", nullptr, &step_runs);
       const auto tb = static_cast<std::ptrdiff_t>(so.test_beds);
       st.interval =
-          full_intervals(sur, fs, free, st.final_point,
+          full_intervals(sur_t, fs, free, st.final_point,
                          std::vector<std::vector<double>>(each.begin() + tb, each.begin() + 2 * tb),
                          steps, step_runs, noise);
       st.interval.runs = full.runs() - before;
@@ -1764,7 +1869,7 @@ Diagnosis diagnose_full(const Diagnosis& reduced, const ScenarioRunner& r, const
         std::vector<double> chi2;
         std::size_t next = 0;
         for (const double t : rp.t)
-          chi2.push_back(chi2_against(sur, t == 0.0 ? at_point : means[next++], false, all));
+          chi2.push_back(chi2_against(sur_t, t == 0.0 ? at_point : means[next++], false, all));
         profile_ridge(rp, chi2);
         rp.runs = full.runs() - before_ridge;
         st.ridges.push_back(rp);
@@ -1772,7 +1877,7 @@ Diagnosis diagnose_full(const Diagnosis& reduced, const ScenarioRunner& r, const
     }
     f_base = fb[0];
     f_final = fb[1];
-    averaged = averaged_over_runs(sur, so.test_beds, &same, beds);
+    averaged = averaged_over_runs(sur_t, so.test_beds, &same, beds);
     ts = &averaged;
     st.test_beds = so.test_beds;
     // the parameter sets the user asked for, on the same beds, scored beside the two points
@@ -1783,17 +1888,31 @@ Diagnosis diagnose_full(const Diagnosis& reduced, const ScenarioRunner& r, const
       say("full-scenario test: the given parameter set " + name + " on the same " +
           std::to_string(so.test_beds) + " beds");
       const int before_ev = full.runs();
-      const std::vector<double> m = full.on_beds({ev.params}, so.test_beds, "test_evaluate")[0];
+      std::vector<std::vector<double>> ev_runs;
+      const std::vector<double> m =
+          full.on_beds({ev.params}, so.test_beds, "test_evaluate", nullptr, &ev_runs)[0];
       ev.runs = full.runs() - before_ev;
       ev.chi2 = chi2_against(averaged, m, false, {&f_final, &f_base});
       ev.chi2_holdout = chi2_against(averaged, m, true, {&f_final, &f_base});
-      ev.chi2_search_sigmas = chi2_against(sur, m, false, {&f_final});
-      ev.chi2_point_search_sigmas = chi2_against(sur, f_final, false, {&m});
+      ev.chi2_search_sigmas = chi2_against(sur_t, m, false, {&f_final});
+      ev.chi2_point_search_sigmas = chi2_against(sur_t, f_final, false, {&m});
       // against the tested point on the features all three produced (as ev.chi2)
       ev.dof = st.interval.done ? static_cast<int>(st.interval.free.size())
                                 : st.k_base + static_cast<int>(st.tested.size());
       ev.lr = std::max(ev.chi2 - chi2_against(averaged, f_final, false, {&m, &f_base}), 0.0);
       ev.p_joint = chi2_upper(ev.lr, ev.dof);
+      if (so.test_beds > 1) {
+        const auto tb = static_cast<std::ptrdiff_t>(so.test_beds);
+        const FeatureSet unchecked = averaged_over_runs(sur, so.test_beds, &same, beds);
+        ev.deviance_own = own_scatter_deviance(unchecked, sur, ev_runs, {&f_final, &f_base});
+        ev.deviance_point_own = own_scatter_deviance(
+            unchecked, sur,
+            std::vector<std::vector<double>>(each.begin() + tb, each.begin() + 2 * tb),
+            {&m, &f_base});
+        ev.lr_own = std::max(ev.deviance_own - ev.deviance_point_own, 0.0);
+        ev.p_joint_own = chi2_upper(ev.lr_own, ev.dof);
+        ev.own_scatter = true;
+      }
       st.evaluations.push_back(ev);
     }
   }
@@ -1971,13 +2090,18 @@ Diagnosis diagnose_full(const Diagnosis& reduced, const ScenarioRunner& r, const
                  (s.empty() ? " widen no interval" : " widen: " + s);
   }
   for (const FullEvaluation& ev : st.evaluations)
-    d.verdict += "; the given parameter set " + ev.name + " fits the test's beds at chi2 " +
-                 r1(ev.chi2) + " (held-out " + r1(ev.chi2_holdout) + ") against " +
-                 r1(st.chi2_final) + " (" + r1(st.chi2_final_holdout) +
-                 ") at the tested point: likelihood ratio " + r1(ev.lr) + ", p " +
-                 io::format_double(std::round(ev.p_joint * 1e4) / 1e4) + " for " +
-                 std::to_string(ev.dof) + " parameters (" +
-                 (ev.p_joint < 0.05 ? "outside" : "inside") + " the joint 95 % region)";
+    d.verdict +=
+        "; the given parameter set " + ev.name + " fits the test's beds at chi2 " + r1(ev.chi2) +
+        " (held-out " + r1(ev.chi2_holdout) + ") against " + r1(st.chi2_final) + " (" +
+        r1(st.chi2_final_holdout) + ") at the tested point: likelihood ratio " + r1(ev.lr) +
+        ", p " + io::format_double(std::round(ev.p_joint * 1e4) / 1e4) + " for " +
+        std::to_string(ev.dof) + " parameters (" + (ev.p_joint < 0.05 ? "outside" : "inside") +
+        " the joint 95 % region" +
+        (ev.own_scatter ? "; with each point's own scatter on the beds " + r1(ev.lr_own) + ", p " +
+                              io::format_double(std::round(ev.p_joint_own * 1e4) / 1e4) + ", " +
+                              (ev.p_joint_own < 0.05 ? "outside" : "inside")
+                        : std::string()) +
+        ")";
   for (const auto& [k, v] : full.cache()) st.points.push_back({k, v});
   st.done = true;
   st.runs = full.runs();

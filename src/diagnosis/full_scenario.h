@@ -200,6 +200,30 @@ AxisScans scan_mechanism_axes(const FeatureSet& fs, const Round& r0, const Model
                               const std::function<void(const std::string&)>& say = {},
                               double step = 0.06);
 
+/// The check of ScatterCheck: `each` holds `beds` (>= 2) consecutive runs per point on fresh
+/// beds, `fs` the recordings' features (sigma_single and scatter_dof as assign_scatter set
+/// them). A feature is checked when it has fitted or held-out replicates, scatter_dof > 2,
+/// sigma_single > 0 and every run produced it; Holm's correction runs over the checked ones.
+ScatterCheck check_scatter(const FeatureSet& fs, const std::vector<std::vector<double>>& each,
+                           int beds);
+
+/// Multiplies sigma, sigma_single and sigma_holdout of each checked feature of `fs` (the set
+/// the check was made on, or a copy with other sigmas: the surrogate's, the recordings') by
+/// its factor.
+void widen_scatter(FeatureSet& fs, const ScatterCheck& c);
+
+/// The Gaussian deviance (-2 log L up to a constant: the sum of z^2 + log sigma^2, the constant
+/// chosen so that a sigma the check leaves adds nothing: chi^2 plus log factor^2 for each
+/// widened one) of one
+/// point's runs on the test's beds (`runs`, one vector per bed) against the fitted features
+/// of `test` (the test's sigmas without the scatter check: the recordings' mean and the runs'
+/// mean), each sigma multiplied by the factor of a ScatterCheck on this point's runs alone
+/// (check_scatter with `recorded`: its own scatter, never below the recordings'). Over the
+/// features where the runs' mean and every vector of `also` are finite.
+double own_scatter_deviance(const FeatureSet& test, const FeatureSet& recorded,
+                            const std::vector<std::vector<double>>& runs,
+                            const std::vector<const std::vector<double>*>& also = {});
+
 /// The search bed's effect (BedEffect) on `fit`, a fit on the surrogate `sur` (whose sigmas
 /// hold the run part): `each` holds `beds` (>= 2) consecutive test runs per point on fresh
 /// beds, `recorded` the recordings' features (each sigma without the run part, the replicate

@@ -235,6 +235,32 @@ nlohmann::json to_json(const Diagnosis& d) {
                        {"lowest", a.best},
                        {"stopped", a.stopped}});
     }
+    nlohmann::json scatter = nullptr;
+    if (st.scatter.done) {
+      nlohmann::json rows = nlohmann::json::array();
+      for (const ScatterCheck::Row& r : st.scatter.rows) {
+        const Feature& f = d.features.features[r.feature];
+        rows.push_back({{"condition", f.condition},
+                        {"feature", f.name},
+                        {"sd_recorded", r.sd_recorded},
+                        {"dof_recorded", r.dof_recorded},
+                        {"sd_runs", r.sd_runs},
+                        {"p", r.p},
+                        {"p_holm", r.p_holm},
+                        {"factor", r.factor},
+                        {"unit", f.unit}});
+      }
+      scatter = {{"method",
+                  "one replicate's scatter (without its t factor) against the test's runs' about "
+                  "their point's mean; where the runs scatter more, both variances pooled "
+                  "(degree-of-freedom weights) and the feature's sigmas from the test on "
+                  "multiplied by the factor; F test of the runs scattering more, Holm-corrected"},
+                 {"test_points", st.scatter.points},
+                 {"runs_per_point", st.scatter.beds},
+                 {"dof_runs", st.scatter.dof_runs},
+                 {"widened", st.scatter.widened()},
+                 {"features", rows}};
+    }
     nlohmann::json bed = nullptr;
     if (st.bed.done) {
       nlohmann::json ps = nlohmann::json::array();
@@ -290,7 +316,8 @@ nlohmann::json to_json(const Diagnosis& d) {
       ridges.push_back(
           {{"along", rg.parameter.empty() ? "least determined combination" : rg.parameter},
            {"method",
-            "the full scenarios' chi2 (mean over the test's beds, the search's sigmas) along "
+            "the full scenarios' chi2 (mean over the test's beds, the search's single-run "
+            "sigmas widened by the scatter check) along "
             "the eigenvector of the naive covariance with the largest eigenvalue (a "
             "parameter's profile: its column of it), at the "
             "sandwich Wald bound and twice as far each side; 95 % segment where Delta chi2 "
@@ -311,16 +338,23 @@ nlohmann::json to_json(const Diagnosis& d) {
     }
     nlohmann::json evaluated = nlohmann::json::array();
     for (const FullEvaluation& ev : st.evaluations)
-      evaluated.push_back({{"name", ev.name},
-                           {"parameters", shared(ev.params)},
-                           {"runs", ev.runs},
-                           {"chi2_full", ev.chi2},
-                           {"chi2_full_holdout", ev.chi2_holdout},
-                           {"chi2_search_sigmas", ev.chi2_search_sigmas},
-                           {"chi2_tested_point_search_sigmas", ev.chi2_point_search_sigmas},
-                           {"lr_against_tested_point", ev.lr},
-                           {"dof", ev.dof},
-                           {"p_joint", ev.p_joint}});
+      evaluated.push_back(
+          {{"name", ev.name},
+           {"parameters", shared(ev.params)},
+           {"runs", ev.runs},
+           {"chi2_full", ev.chi2},
+           {"chi2_full_holdout", ev.chi2_holdout},
+           {"chi2_search_sigmas", ev.chi2_search_sigmas},
+           {"chi2_tested_point_search_sigmas", ev.chi2_point_search_sigmas},
+           {"lr_against_tested_point", ev.lr},
+           {"dof", ev.dof},
+           {"p_joint", ev.p_joint},
+           {"own_scatter", ev.own_scatter
+                               ? nlohmann::json{{"deviance", ev.deviance_own},
+                                                {"deviance_tested_point", ev.deviance_point_own},
+                                                {"lr_against_tested_point", ev.lr_own},
+                                                {"p_joint", ev.p_joint_own}}
+                               : nlohmann::json()}});
     j["full_scenario_stage"] = {{"axis_scans", scans},
                                 {"axis_scan_mechanism", chosen ? chosen->mechanism : ""},
                                 {"axis_scan", scan},
@@ -356,6 +390,7 @@ nlohmann::json to_json(const Diagnosis& d) {
                                 {"holdout_gain_ci95", {st.holdout_lo, st.holdout_hi}},
                                 {"confirmed", st.accepted},
                                 {"reasons", st.reasons},
+                                {"scatter_check", scatter},
                                 {"bed_effect", bed},
                                 {"full_scenario_intervals", interval},
                                 {"full_scenario_profiles", ridges},
@@ -841,6 +876,29 @@ void write_report(const Diagnosis& d, const std::filesystem::path& dir) {
         << f3(st.holdout_lo) << ", " << f3(st.holdout_hi)
         << "]: " << (st.accepted ? "confirmed" : "not confirmed") << "\n";
     for (const std::string& r : st.reasons) m << "- " << r << "\n";
+    if (st.scatter.done) {
+      m << "\nThe recordings' replicate scatter against the test's " << st.scatter.points << " x "
+        << st.scatter.beds << " runs on fresh beds (" << st.scatter.dof_runs
+        << " degrees of freedom about each point's mean), " << st.scatter.rows.size()
+        << " features: a replicate is such a run plus what the lab adds, so where the runs "
+           "scatter more, both variances are pooled and the feature's sigmas from the test on "
+           "are widened by the factor ("
+        << st.scatter.widened() << " widened, " << st.scatter.flagged(0.05)
+        << " with the runs' scatter above the recordings' at Holm 5 %)";
+      bool any = false;
+      for (const ScatterCheck::Row& r : st.scatter.rows) {
+        if (!(r.factor > 1.0) && !(r.p_holm < 0.05)) continue;
+        if (!any)
+          m << ":\n\n| condition | feature | one replicate's SD (dof) | runs' SD | p | Holm p | "
+               "factor |\n|---|---|---|---|---|---|---|\n";
+        any = true;
+        const Feature& ft = d.features.features[r.feature];
+        m << "| " << ft.condition << " | " << ft.name << " | " << f3(r.sd_recorded) << " "
+          << ft.unit << " (" << f3(r.dof_recorded) << ") | " << f3(r.sd_runs) << " " << ft.unit
+          << " | " << f3(r.p) << " | " << f3(r.p_holm) << " | " << f3(r.factor) << " |\n";
+      }
+      if (!any) m << ".\n";
+    }
     if (st.bed.done) {
       m << "\nThe search bed's effect on the surrogate's intervals: every search run shares its "
            "soil bed, an error common to all their features that each sigma's run part treats as "
@@ -908,15 +966,23 @@ void write_report(const Diagnosis& d, const std::filesystem::path& dir) {
     if (!st.evaluations.empty()) {
       m << "\nParameter sets given with --evaluate, on the same beds (no fit reads them):\n\n"
            "| parameter set | chi2 fitted | held-out | likelihood ratio against the tested point "
-           "(p, dof) | chi2 with the search's sigmas (the tested point's) |\n"
-           "|---|---|---|---|---|\n";
+           "(p, dof) | with each point's own scatter: deviance (the tested point's), likelihood "
+           "ratio (p) | chi2 with the search's sigmas (the tested point's) |\n"
+           "|---|---|---|---|---|---|\n";
       for (const FullEvaluation& ev : st.evaluations)
         m << "| " << ev.name << " | " << f3(ev.chi2) << " | " << f3(ev.chi2_holdout) << " | "
           << f3(ev.lr) << " (" << f3(ev.p_joint) << ", " << ev.dof << ") | "
-          << f3(ev.chi2_search_sigmas) << " (" << f3(ev.chi2_point_search_sigmas) << ") |\n";
+          << (ev.own_scatter ? f3(ev.deviance_own) + " (" + f3(ev.deviance_point_own) + "), " +
+                                   f3(ev.lr_own) + " (" + f3(ev.p_joint_own) + ")"
+                             : std::string("n/a"))
+          << " | " << f3(ev.chi2_search_sigmas) << " (" << f3(ev.chi2_point_search_sigmas)
+          << ") |\n";
       m << "| the tested point | " << f3(st.chi2_final) << " | " << f3(st.chi2_final_holdout)
-        << " | | |\n| the best point without | " << f3(st.chi2_base) << " | "
-        << f3(st.chi2_base_holdout) << " | | |\n";
+        << " | | | |\n| the best point without | " << f3(st.chi2_base) << " | "
+        << f3(st.chi2_base_holdout) << " | | | |\n";
+      m << "\nThe deviance is -2 log L: chi2 with each point's sigmas widened by its own runs' "
+           "scatter where it exceeds the recordings' (the scatter of a feature can depend on "
+           "the parameters), plus log factor^2 for each widened sigma.\n";
     }
     m << "\n" << st.runs << " full-scenario runs, " << f3(st.seconds) << " s.\n";
   }

@@ -3,6 +3,7 @@
 #include <Eigen/Dense>
 #include <algorithm>
 #include <boost/math/distributions/chi_squared.hpp>
+#include <boost/math/distributions/fisher_f.hpp>
 #include <boost/math/distributions/normal.hpp>
 #include <boost/math/distributions/students_t.hpp>
 #include <cmath>
@@ -16,6 +17,11 @@ namespace seedsim::diag {
 double chi2_upper(double x, double dof) {
   if (!(x > 0.0)) return 1.0;
   return boost::math::cdf(boost::math::complement(boost::math::chi_squared(dof), x));
+}
+
+double f_upper(double x, double d1, double d2) {
+  if (!(x > 0.0)) return 1.0;
+  return boost::math::cdf(boost::math::complement(boost::math::fisher_f(d1, d2), x));
 }
 
 double chibar2_p(double lrt) {

@@ -10,6 +10,8 @@ namespace seedsim::diag {
 
 /// Upper tail P(X > x) of chi-square with `dof` degrees of freedom (dof > 0, may be fractional).
 double chi2_upper(double x, double dof);
+/// Upper tail P(F > x) of Fisher's F with d1 and d2 degrees of freedom (both > 0).
+double f_upper(double x, double d1, double d2);
 /// p-value of a likelihood-ratio statistic for one parameter whose null value sits on the
 /// boundary of its range: the 50:50 mixture of chi2_0 and chi2_1 (Self & Liang 1987), i.e.
 /// 0.5 P(chi2_1 > lrt) for lrt > 0 and 1 for lrt <= 0.

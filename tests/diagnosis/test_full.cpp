@@ -389,6 +389,9 @@ TEST(DiagnosisFull, ScatterIsPooledOverConditionsOfTheSameFeatureType) {
   // detached: one condition, so its phase's relative scatter as before (mean within 3 floors
   // of 0: none), tau^2 = floor^2: (2e-8 + 4e-8) / 5 x 5 / 3 = 2e-8
   EXPECT_NEAR(fs[4].sigma_single, 1.4142136e-4, 1e-10);
+  // the degrees of freedom of each variance: its own and the prior's 4
+  EXPECT_EQ(fs[0].scatter_dof, 5.0);
+  EXPECT_EQ(fs[3].scatter_dof, 6.0);
   const bool noted = std::any_of(notes.begin(), notes.end(), [](const std::string& n) {
     return n.find("landing time: replicate scatter pooled over 2 conditions") != std::string::npos;
   });
@@ -1169,6 +1172,104 @@ TEST(DiagnosisFull, DiscrepancyCrossTermsFollowTheMechanism) {
     if (plain.features[i].n_fit == 0 || !std::isfinite(r[i]) || !std::isfinite(rb[i])) continue;
     EXPECT_NEAR(((s0[i] - r[i]) - (sb[i] - rb[i])) / h, 0.2, 1e-3) << plain.features[i].name;
   }
+}
+
+// The recordings' replicate scatter against the test's runs on fresh beds (check_scatter,
+// widen_scatter), by hand: two points on three beds (4 degrees of freedom), each recorded
+// variance 1 with 7 degrees of freedom (sigma_single^2 = 1 x 7 / 5 with its t factor).
+TEST(DiagnosisFull, ScatterCheckWidensWhereTheRunsScatterMoreThanTheRecordings) {
+  auto feature = [](int n_fit, int n_holdout) {
+    Feature f;
+    f.n_fit = n_fit;
+    f.n_holdout = n_holdout;
+    f.scatter_dof = 7.0;
+    f.sigma_single = std::sqrt(1.4);
+    f.sigma = f.sigma_single / std::sqrt(std::max(n_fit, 1));
+    f.sigma_holdout = n_holdout > 0 ? f.sigma_single : 0.0;
+    return f;
+  };
+  FeatureSet fs;
+  fs.features = {feature(4, 1), feature(4, 0), feature(4, 0), feature(0, 0), feature(4, 0)};
+  const double x = std::sqrt(2.2), nan = std::numeric_limits<double>::quiet_NaN();
+  // per run: features 0..4; point A on beds 1-3, then point B
+  const std::vector<std::vector<double>> each = {
+      {0, 0, 1, 0, 0},  {2, 1, nan, 9, x}, {4, 2, 1, 5, 2 * x},  // A
+      {10, 5, 1, 0, 3}, {10, 5, 1, 7, 3},  {13, 5, 1, 1, 3}};    // B
+  const ScatterCheck c = check_scatter(fs, each, 3);
+  ASSERT_TRUE(c.done);
+  EXPECT_EQ(c.points, 2);
+  EXPECT_EQ(c.beds, 3);
+  EXPECT_EQ(c.dof_runs, 4);
+  // feature 2 lacks a run, feature 3 has no replicate: 0, 1 and 4 are checked
+  ASSERT_EQ(c.rows.size(), 3u);
+  EXPECT_EQ(c.rows[0].feature, 0u);
+  EXPECT_EQ(c.rows[1].feature, 1u);
+  EXPECT_EQ(c.rows[2].feature, 4u);
+  for (const ScatterCheck::Row& r : c.rows) {
+    EXPECT_NEAR(r.sd_recorded, 1.0, 1e-12);
+    EXPECT_EQ(r.dof_recorded, 7.0);
+  }
+  // 0: sums of squares 8 + 6 over 4 dof, 3.5; pooled (7 x 1 + 4 x 3.5) / 11 times 11 / 9 =
+  // 7 / 3, against sigma_single^2 1.4: a factor sqrt(5 / 3); F = 3.5 on (4, 7)
+  EXPECT_NEAR(c.rows[0].sd_runs, std::sqrt(3.5), 1e-12);
+  EXPECT_NEAR(c.rows[0].factor, std::sqrt(5.0 / 3.0), 1e-12);
+  EXPECT_NEAR(c.rows[0].p, 0.0712778, 1e-6);
+  // 1: the runs scatter less (2 / 4 = 0.5): kept
+  EXPECT_NEAR(c.rows[1].sd_runs, std::sqrt(0.5), 1e-12);
+  EXPECT_EQ(c.rows[1].factor, 1.0);
+  EXPECT_NEAR(c.rows[1].p, 0.7376865, 1e-6);
+  // 4: a little more (2 x^2 / 4 = 1.1), but pooled with 11 dof, (7 + 4.4) / 11 x 11 / 9 =
+  // 1.2667 is below sigma_single^2 1.4 with its 7-dof t factor: never narrowed
+  EXPECT_NEAR(c.rows[2].sd_runs, std::sqrt(1.1), 1e-12);
+  EXPECT_EQ(c.rows[2].factor, 1.0);
+  EXPECT_NEAR(c.rows[2].p, 0.4264873, 1e-6);
+  // Holm: 3 x 0.0712778; 2 x 0.4264873; max(that, 0.7376865)
+  EXPECT_NEAR(c.rows[0].p_holm, 3 * 0.0712778, 3e-6);
+  EXPECT_NEAR(c.rows[1].p_holm, 2 * 0.4264873, 2e-6);
+  EXPECT_NEAR(c.rows[2].p_holm, 2 * 0.4264873, 2e-6);
+  EXPECT_EQ(c.widened(), 1);
+  EXPECT_EQ(c.flagged(0.05), 0);
+  EXPECT_EQ(c.flagged(0.5), 1);
+
+  // widened: every sigma of feature 0, nothing else
+  FeatureSet w = fs;
+  widen_scatter(w, c);
+  const double k = std::sqrt(5.0 / 3.0);
+  EXPECT_NEAR(w.features[0].sigma_single, std::sqrt(1.4) * k, 1e-12);
+  EXPECT_NEAR(w.features[0].sigma, std::sqrt(1.4) / 2 * k, 1e-12);
+  EXPECT_NEAR(w.features[0].sigma_holdout, std::sqrt(1.4) * k, 1e-12);
+  for (std::size_t f = 1; f < 5; ++f) {
+    EXPECT_EQ(w.features[f].sigma_single, fs.features[f].sigma_single);
+    EXPECT_EQ(w.features[f].sigma, fs.features[f].sigma);
+  }
+  // a feature whose scatter no replicate estimated (scatter_dof 0) is not checked
+  FeatureSet unset = fs;
+  unset.features[0].scatter_dof = 0;
+  EXPECT_EQ(check_scatter(unset, each, 3).rows.front().feature, 1u);
+  // refusals: one bed, runs not a multiple of the beds, a check longer than the set
+  EXPECT_THROW(check_scatter(fs, each, 1), std::invalid_argument);
+  EXPECT_THROW(check_scatter(fs, each, 4), std::invalid_argument);
+  FeatureSet shorter = fs;
+  shorter.features.resize(2);
+  EXPECT_THROW(widen_scatter(shorter, c), std::invalid_argument);
+
+  // one point's own scatter in its deviance (own_scatter_deviance): feature 0's runs 0, 2, 4
+  // (variance 4, 2 dof) pooled with the recordings' (7 x 1 + 2 x 4) / 9 x 9 / 7 = 15 / 7,
+  // a factor^2 of 15 / 7 / 1.4 = 1.5306 on sigma^2 = 1.4 / 4; feature 1's runs agree (kept)
+  FeatureSet two;
+  two.features = {feature(4, 0), feature(4, 0)};
+  two.features[0].observed = 3.0;  // the runs' mean 2
+  two.features[1].observed = 4.0;  // the runs' mean 5
+  const std::vector<std::vector<double>> own = {{0, 5}, {2, 5}, {4, 5}};
+  const double f2 = 15.0 / 7.0 / 1.4;
+  // 1 / (0.35 f2) + log f2 + 1 / 0.35 = 1.8666667 + 0.4256678 + 2.8571429
+  EXPECT_NEAR(own_scatter_deviance(two, two, own), 5.1494773, 1e-6);
+  EXPECT_NEAR(own_scatter_deviance(two, two, own), 1.0 / (0.35 * f2) + std::log(f2) + 1.0 / 0.35,
+              1e-12);
+  // a comparison point without feature 1 leaves it out
+  const std::vector<double> partial = {1.0, nan};
+  EXPECT_NEAR(own_scatter_deviance(two, two, own, {&partial}), 2.2923345, 1e-6);
+  EXPECT_THROW(own_scatter_deviance(two, fs, own), std::invalid_argument);
 }
 
 TEST(DiagnosisFull, BedEffectWidensTheSurrogatesIntervalsByItsSandwich) {

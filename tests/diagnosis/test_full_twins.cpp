@@ -70,8 +70,9 @@ Outcome diagnose_full_twin(const std::string& example) {
 // the likelihood ratio and the information criterion, with the surface energy within 25 % of
 // the truth and the held-out fit better. It is not asserted confirmed: since the search runs on
 // its own bed (kSearchBedSeed), not on the first replicate's, the held-out gain's 95 % interval
-// reaches below zero (37.5 [-0.6, 75.7]; diagnosis README). Friction is not asserted
-// either: the stage ends at 0.178 against 0.10.
+// reaches below zero (34.5 [-3.1, 72.1] with the recordings' scatter checked against the
+// test's runs; diagnosis README). Friction is not asserted either: the stage ends at 0.178
+// against 0.10.
 TEST(DiagnosisFullTwins, ConcealedAdhesionIsNamedAndRecoveredOnTheFiveReplicateTwin) {
   const Outcome o = diagnose_full_twin("adhesion_concealed_full5");
   const Diagnosis& d = o.d;
@@ -88,9 +89,9 @@ TEST(DiagnosisFullTwins, ConcealedAdhesionIsNamedAndRecoveredOnTheFiveReplicateT
   EXPECT_LT(st.chi2_final_holdout, st.chi2_base_holdout);
   EXPECT_GT(st.holdout_gain, 0.0);
   // the tested point's own interval from the full scenarios (slopes on the 5 test beds) holds
-  // the true surface energy (2.284 [1.04, 3.53] at bed 501; restitution's, 0.922 [0.704, 0.99],
-  // misses 0.7 narrowly, friction's 0.178 [0.152, 0.203] misses 0.10 and plasticity's 0.71
-  // [0.50, 0.9] misses 0.41: they are not asserted); the surrogate's own interval is not
+  // the true surface energy (2.284 [1.21, 3.36] at bed 501; restitution's, 0.922 [0.701, 0.99],
+  // misses 0.7 narrowly, friction's 0.178 [0.153, 0.203] misses 0.10 and plasticity's 0.71
+  // [0.53, 0.9] misses 0.41: they are not asserted); the surrogate's own interval is not
   // widened by the search bed (its sandwich scale below 1: the bed's common error is not what
   // moves the answer)
   ASSERT_TRUE(st.interval.done);
@@ -106,10 +107,27 @@ TEST(DiagnosisFullTwins, ConcealedAdhesionIsNamedAndRecoveredOnTheFiveReplicateT
   EXPECT_TRUE(seen);
   ASSERT_TRUE(st.bed.done);
   EXPECT_EQ(st.bed.dof, 8);
+  // the recordings' scatter against the test's runs: where the runs on fresh beds scatter more
+  // (the force at 0.7 mm on unloading, 1.6 against 2.4 mN, and three more at bed 501), that
+  // feature's sigmas are widened from the test on
+  ASSERT_TRUE(st.scatter.done);
+  EXPECT_EQ(st.scatter.dof_runs, 8);
+  EXPECT_GE(st.scatter.widened(), 1);
+  bool unloading_widened = false;
+  for (const ScatterCheck::Row& r : st.scatter.rows) {
+    EXPECT_GE(r.factor, 1.0);
+    if (r.factor > 1.0) {
+      EXPECT_GT(r.sd_runs, r.sd_recorded);
+    }
+    if (d.features.features[r.feature].name == "F at 0.7 mm, unloading")
+      unloading_widened = r.factor > 1.0;
+  }
+  EXPECT_TRUE(unloading_widened);
   // their profile along the least determined combination (mostly restitution at bed 501): the
-  // full runs on the same beds rise beyond the threshold below the point (7.4 against 2.15 at
-  // twice the Wald bound, 2026-12-24), so the data fix that combination from below; each
-  // parameter's interval holds its Wald interval
+  // full runs on the same beds rise beyond the threshold below the point (Delta chi2 4.7
+  // against 2.21 at twice the Wald bound, 2026-12-24), so the data fix that combination from
+  // below; each parameter's interval holds its Wald interval, and restitution's along the
+  // profile, [0.624, 0.99], holds the truth's 0.7
   ASSERT_EQ(st.ridges.size(), 1u);
   const FullRidge& ridge = st.ridges.front();
   ASSERT_TRUE(ridge.done);
@@ -118,9 +136,14 @@ TEST(DiagnosisFullTwins, ConcealedAdhesionIsNamedAndRecoveredOnTheFiveReplicateT
   EXPECT_LT(ridge.t.front(), 0.0);
   EXPECT_FALSE(ridge.open_lo);
   EXPECT_GT(ridge.t_lo, ridge.t.front());
+  const double e = o.truth["restitution"].get<double>();
   for (std::size_t i = 0; i < ridge.free.size(); ++i) {
     EXPECT_LE(ridge.lo[i], st.interval.lo[i]);
     EXPECT_GE(ridge.hi[i], st.interval.hi[i]);
+    if (ridge.free[i] == "restitution") {
+      EXPECT_LE(ridge.lo[i], e);
+      EXPECT_GE(ridge.hi[i], e);
+    }
   }
   // the concealment, as the user reads it: on the slide, friction stands in for adhesion (the
   // baseline without adhesion holds the seed by a friction well above the truth's, lowered once

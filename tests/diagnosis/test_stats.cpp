@@ -18,6 +18,15 @@ TEST(DiagnosisStats, ChiSquareTail) {
   EXPECT_EQ(chi2_upper(0.0, 3.0), 1.0);
 }
 
+TEST(DiagnosisStats, FisherTail) {
+  // F(1, nu) is t_nu squared: P(F > 4) = 2 P(t_10 > 2) = 0.0733880
+  EXPECT_NEAR(f_upper(4.0, 1.0, 10.0), 0.0733880, 1e-6);
+  // the regularised incomplete beta I_{d2 / (d2 + d1 x)}(d2 / 2, d1 / 2), by hand (mpmath)
+  EXPECT_NEAR(f_upper(3.5, 4.0, 7.0), 0.0712778, 1e-6);
+  EXPECT_NEAR(f_upper(2.5, 3.0, 12.0), 0.1091547, 1e-6);
+  EXPECT_EQ(f_upper(0.0, 4.0, 7.0), 1.0);
+}
+
 TEST(DiagnosisStats, ChiBarSquareIsHalfTheChiSquareTail) {
   // 2.7055 is chi2_1's 90 % point: the boundary mixture gives p = 0.05 there, not 0.10
   EXPECT_NEAR(chibar2_p(2.705543), 0.05, 1e-6);
