@@ -35,18 +35,6 @@ std::vector<ParameterInfo> free_parameters(const Model& m) {
   return p;
 }
 
-double to_u(const ParameterInfo& i, double v) {
-  if (i.log_scale)
-    return (std::log(v) - std::log(i.lower)) / (std::log(i.upper) - std::log(i.lower));
-  return (v - i.lower) / (i.upper - i.lower);
-}
-
-double from_u(const ParameterInfo& i, double u) {
-  u = std::clamp(u, 0.0, 1.0);
-  if (i.log_scale) return std::exp(std::log(i.lower) + u * (std::log(i.upper) - std::log(i.lower)));
-  return i.lower + u * (i.upper - i.lower);
-}
-
 /// Natural-unit change of a parameter at value v for a change du of its normalised coordinate.
 double natural_shift(const ParameterInfo& i, double v, double du) {
   if (i.log_scale) return v * (std::exp(du * (std::log(i.upper) - std::log(i.lower))) - 1.0);
@@ -55,7 +43,7 @@ double natural_shift(const ParameterInfo& i, double v, double du) {
 
 ModelParams apply(ModelParams p, const std::vector<ParameterInfo>& info,
                   const std::vector<double>& u) {
-  for (std::size_t k = 0; k < info.size(); ++k) p.*(info[k].field) = from_u(info[k], u[k]);
+  for (std::size_t k = 0; k < info.size(); ++k) p.*(info[k].field) = from_unit(info[k], u[k]);
   return p;
 }
 
@@ -203,7 +191,7 @@ Fit fit_model(const FeatureSet& fs, const Model& m, const DiagnoseOptions& o,
   auto to_uvec = [&](const ModelParams& p) {
     std::vector<double> u(k);
     for (std::size_t i = 0; i < k; ++i)
-      u[i] = std::clamp(to_u(info[i], p.*(info[i].field)), 0.0, 1.0);
+      u[i] = std::clamp(to_unit(info[i], p.*(info[i].field)), 0.0, 1.0);
     return u;
   };
   // Preferred starts: the given one, then the best two points of the scan (one simulation each;
@@ -276,9 +264,9 @@ Fit fit_model(const FeatureSet& fs, const Model& m, const DiagnoseOptions& o,
     const double u = obj.best_u[i];
     const double se = std::sqrt(std::max(cov(static_cast<long>(i), static_cast<long>(i)), 0.0));
     fit.free.push_back(info[i].name);
-    fit.value.push_back(from_u(info[i], u));
-    fit.ci_lo.push_back(from_u(info[i], u - 1.96 * se));
-    fit.ci_hi.push_back(from_u(info[i], u + 1.96 * se));
+    fit.value.push_back(from_unit(info[i], u));
+    fit.ci_lo.push_back(from_unit(info[i], u - 1.96 * se));
+    fit.ci_hi.push_back(from_unit(info[i], u + 1.96 * se));
     fit.profiled.push_back(false);
   }
   fit.evaluations = fs.evaluations - evals0;
@@ -337,7 +325,7 @@ std::vector<Candidate> name_candidates(const FeatureSet& fs, const Fit& base,
                                        const DiagnoseOptions& o) {
   const std::vector<ParameterInfo> info = free_parameters(base.model);
   std::vector<double> u;
-  for (const ParameterInfo& i : info) u.push_back(to_u(i, base.model.params.*(i.field)));
+  for (const ParameterInfo& i : info) u.push_back(to_unit(i, base.model.params.*(i.field)));
   const MatrixXd J = jacobian(fs, base.model.params, info, u);
   const VectorXd r = residuals(fs, base.sim);
   const std::vector<std::size_t> idx = fit_index(fs);
@@ -609,7 +597,7 @@ Diagnosis diagnose(FeatureSet fs, const Model& initial, const DiagnoseOptions& o
       rf.holdout_sd = hg.sd;
       rf.holdout_lo = hg.lo;
       rf.holdout_hi = hg.hi;
-      const double u_phi = to_u(m.parameter, rf.phi);
+      const double u_phi = to_unit(m.parameter, rf.phi);
       rf.pinned = u_phi > 0.99;
       rf.wald_lo = rf.phi_lo;
       rf.wald_hi = rf.phi_hi;
@@ -632,13 +620,13 @@ Diagnosis diagnose(FeatureSet fs, const Model& initial, const DiagnoseOptions& o
           const auto it = memo.find(u);
           if (it != memo.end()) return it->second;
           ModelParams at = rf.fit.model.params;
-          at.*(m.parameter.field) = from_u(m.parameter, u);
+          at.*(m.parameter.field) = from_unit(m.parameter, u);
           fixed.params = at;
           const double v = std::min(fit_model(F, fixed, po, &at).chi2, 1e300);
           memo[u] = v;
           return v;
         };
-        const double u_lo_wald = to_u(m.parameter, std::max(rf.wald_lo, m.parameter.lower));
+        const double u_lo_wald = to_unit(m.parameter, std::max(rf.wald_lo, m.parameter.lower));
         const double step = std::max(0.5 * (u_phi - u_lo_wald), 0.005);
         double chi2_min = rf.fit.chi2;
         ProfileInterval pi;
@@ -649,8 +637,8 @@ Diagnosis diagnose(FeatureSet fs, const Model& initial, const DiagnoseOptions& o
           if (!(lowest < chi2_min - 1e-6)) break;
           chi2_min = lowest;
         }
-        rf.phi_lo = from_u(m.parameter, pi.lo);
-        rf.phi_hi = from_u(m.parameter, pi.hi);
+        rf.phi_lo = from_unit(m.parameter, pi.lo);
+        rf.phi_hi = from_unit(m.parameter, pi.hi);
         rf.profiled = true;
         const std::size_t last_i = static_cast<std::size_t>(
             std::find(rf.fit.free.begin(), rf.fit.free.end(), m.parameter.name) -
@@ -782,7 +770,7 @@ std::vector<double> interval_scale(const FeatureSet& fs, const Fit& fit,
   const std::vector<ParameterInfo> info = free_parameters(fit.model);
   std::vector<double> u;
   for (const ParameterInfo& i : info)
-    u.push_back(std::clamp(to_u(i, fit.model.params.*(i.field)), 0.0, 1.0));
+    u.push_back(std::clamp(to_unit(i, fit.model.params.*(i.field)), 0.0, 1.0));
   const MatrixXd J = jacobian(fs, fit.model.params, info, u);
   const std::vector<std::size_t> idx = fit_index(fs);
   const std::size_t n = idx.size(), k = info.size();
@@ -800,11 +788,11 @@ Fit widened(const Fit& fit, const std::vector<double>& scale) {
   const std::vector<ParameterInfo> info = free_parameters(fit.model);
   for (std::size_t i = 0; i < info.size() && i < scale.size(); ++i) {
     if (!(scale[i] > 1.0) || info[i].name != fit.free[i]) continue;
-    const double u = to_u(info[i], fit.value[i]);
-    const double lo = to_u(info[i], std::max(fit.ci_lo[i], info[i].lower));
-    const double hi = to_u(info[i], std::min(fit.ci_hi[i], info[i].upper));
-    w.ci_lo[i] = from_u(info[i], u - scale[i] * (u - lo));
-    w.ci_hi[i] = from_u(info[i], u + scale[i] * (hi - u));
+    const double u = to_unit(info[i], fit.value[i]);
+    const double lo = to_unit(info[i], std::max(fit.ci_lo[i], info[i].lower));
+    const double hi = to_unit(info[i], std::min(fit.ci_hi[i], info[i].upper));
+    w.ci_lo[i] = from_unit(info[i], u - scale[i] * (u - lo));
+    w.ci_hi[i] = from_unit(info[i], u + scale[i] * (hi - u));
   }
   return w;
 }

@@ -448,18 +448,6 @@ bool has_counterpart(const std::string& name) {
          name == "surface_energy" || name == "rolling_friction" || name == "tangential_multiplier";
 }
 
-double to_unit(const ParameterInfo& i, double v) {
-  if (i.log_scale)
-    return (std::log(v) - std::log(i.lower)) / (std::log(i.upper) - std::log(i.lower));
-  return (v - i.lower) / (i.upper - i.lower);
-}
-
-double from_unit(const ParameterInfo& i, double u) {
-  u = std::clamp(u, 0.0, 1.0);
-  if (i.log_scale) return std::exp(std::log(i.lower) + u * (std::log(i.upper) - std::log(i.lower)));
-  return i.lower + u * (i.upper - i.lower);
-}
-
 const ParameterInfo& info_of(const std::string& name) {
   for (const ParameterInfo& i : baseline_parameters())
     if (i.name == name) return i;

@@ -1,8 +1,22 @@
 #include "diagnosis/mechanisms.h"
 
+#include <algorithm>
+#include <cmath>
 #include <stdexcept>
 
 namespace seedsim::diag {
+
+double to_unit(const ParameterInfo& i, double v) {
+  if (i.log_scale)
+    return (std::log(v) - std::log(i.lower)) / (std::log(i.upper) - std::log(i.lower));
+  return (v - i.lower) / (i.upper - i.lower);
+}
+
+double from_unit(const ParameterInfo& i, double u) {
+  u = std::clamp(u, 0.0, 1.0);
+  if (i.log_scale) return std::exp(std::log(i.lower) + u * (std::log(i.upper) - std::log(i.lower)));
+  return i.lower + u * (i.upper - i.lower);
+}
 
 const std::vector<ParameterInfo>& baseline_parameters() {
   static const std::vector<ParameterInfo> p = {

@@ -35,6 +35,12 @@ struct Mechanism {
   std::vector<std::string> requires_on;  ///< mechanisms it needs (adhesion needs plasticity)
 };
 
+/// A value's normalised coordinate in its range: [0, 1] from lower to upper, linear, or in its
+/// logarithm for a log-scaled parameter (outside the range it goes outside [0, 1]).
+double to_unit(const ParameterInfo& i, double v);
+/// Its inverse, clamped to the range.
+double from_unit(const ParameterInfo& i, double u);
+
 /// The baseline parameters: effective_modulus, restitution, static_friction.
 const std::vector<ParameterInfo>& baseline_parameters();
 /// The six mechanisms, in the order of the issue.
