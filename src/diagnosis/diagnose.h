@@ -384,6 +384,17 @@ struct FullRidge {
   bool open_lo = false, open_hi = false;
   std::vector<double> wald_lo, wald_hi;  ///< FullInterval's intervals, per parameter
   std::vector<double> lo, hi;            ///< the hull of Wald and the 95 % segment, per parameter
+  /// With FullStageOptions::refit, for a parameter's profile: the straight path is only the
+  /// linearised optimum of the others, and a curved valley leaves it. At each offset that ends
+  /// the segment (the first outside it on each side of the lowest point), the others take one
+  /// Gauss-Newton step there (their Jacobian from steps on the same beds), and the refit point
+  /// runs; where it fits better, its chi^2 replaces the path's and the segment is found again.
+  /// chi2_path: the straight path's chi^2 (empty: no refit); refit: per offset, the refit
+  /// point's value of every free parameter (empty where none fitted better or none was
+  /// tried); each parameter's interval also holds the refit points inside the segment.
+  std::vector<double> chi2_path;
+  std::vector<std::vector<double>> refit;
+  int refit_runs = 0;  ///< scenario runs made for the refits (0 when reused)
 };
 
 /// A parameter set the user asked to have evaluated on the test's fresh beds (diagnose

@@ -92,6 +92,11 @@ int main(int argc, char** argv) {
   app.add_option("--profile", profile,
                  "--full: with the intervals, the full scenarios' profile of this fitted "
                  "parameter too (e.g. static_friction; repeatable; four points more each)");
+  bool refit = false;
+  app.add_flag("--profile-refit", refit,
+               "--full: with --profile, refit the other parameters where each profile's 95 % "
+               "segment ends (one Gauss-Newton step from steps on the test's beds; a curved "
+               "valley leaves the straight path)");
   std::vector<std::string> evaluate;
   app.add_option("--evaluate", evaluate,
                  "--full: a parameter set (a model.toml: [model] values and mechanisms) to run on "
@@ -147,6 +152,7 @@ int main(int argc, char** argv) {
       so.intervals = intervals;
       so.ridge = ridge;
       so.profile = profile;
+      so.refit = refit;
       so.evaluate = evaluated;
       d = diag::diagnose_with_full_scenarios(std::move(d), runner, opt, so, correct, ro);
     }

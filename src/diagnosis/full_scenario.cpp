@@ -1183,36 +1183,51 @@ BedEffect bed_effect(const FeatureSet& sur, const FeatureSet& recorded, const Fi
   return e;
 }
 
-FullInterval full_intervals(const FeatureSet& sur, const FeatureSet& reduced,
-                            const std::vector<std::string>& free, const ModelParams& point,
-                            const std::vector<std::vector<double>>& point_runs,
-                            const std::vector<ModelParams>& steps,
-                            const std::vector<std::vector<double>>& step_runs,
-                            const std::vector<double>& noise_cov) {
+namespace {
+
+/// The full scenarios' Jacobian at a point in the directions of `free` (normalised units, in
+/// sur's sigmas, over the fitted features `idx`), from steps on the same beds as the point's
+/// runs: the reduced model's slope plus the mean full-minus-reduced slope over the beds, the
+/// event slopes shrunk by their measured paired noise (full_intervals, gauss_newton_step).
+struct FullJacobian {
+  std::vector<std::size_t> idx;            ///< the fitted features, rows of jac
+  std::vector<double> jac;                 ///< idx.size() x k, row-major
+  std::vector<double> u;                   ///< the point, normalised
+  std::vector<const ParameterInfo*> info;  ///< per direction
+  std::vector<double> slope_factor;        ///< per direction, the smallest shrinkage
+};
+
+FullJacobian full_jacobian(const char* who, const FeatureSet& sur, const FeatureSet& reduced,
+                           const std::vector<std::string>& free, const ModelParams& point,
+                           const std::vector<std::vector<double>>& point_runs,
+                           const std::vector<ModelParams>& steps,
+                           const std::vector<std::vector<double>>& step_runs) {
   const std::size_t nf = sur.features.size(), k = free.size();
   const std::size_t beds = point_runs.size();
   if (beds < 2 || steps.size() != k || step_runs.size() != k * beds ||
-      noise_cov.size() != nf * nf || reduced.features.size() != nf)
+      reduced.features.size() != nf)
     throw std::invalid_argument(
-        "full_intervals: needs two or more runs at the point, one step per free parameter (" +
+        std::string(who) + ": needs two or more runs at the point, one step per free parameter (" +
         std::to_string(steps.size()) + " for " + std::to_string(k) + ") with as many runs each (" +
-        std::to_string(step_runs.size()) + " for " + std::to_string(k * beds) +
-        "), and a noise covariance over the features");
-  FullInterval out;
-  out.beds = static_cast<int>(beds);
-  std::vector<std::size_t> idx;
+        std::to_string(step_runs.size()) + " for " + std::to_string(k * beds) + ")");
+  FullJacobian out;
+  std::vector<std::size_t>& idx = out.idx;
   for (std::size_t f = 0; f < nf; ++f)
     if (sur.features[f].n_fit > 0) idx.push_back(f);
   const std::vector<double> r0 = reduced.simulate(point);
-  std::vector<double> jac(idx.size() * k, 0.0), u(k);
-  std::vector<const ParameterInfo*> info;
+  std::vector<double>& jac = out.jac;
+  std::vector<double>& u = out.u;
+  jac.assign(idx.size() * k, 0.0);
+  u.assign(k, 0.0);
+  std::vector<const ParameterInfo*>& info = out.info;
   for (std::size_t c = 0; c < k; ++c) {
     const ParameterInfo& pi = info_of(free[c]);
     info.push_back(&pi);
     u[c] = to_unit(pi, point.*(pi.field));
     const double h = to_unit(pi, steps[c].*(pi.field)) - u[c];
     if (h == 0.0)
-      throw std::invalid_argument("full_intervals: the step in " + free[c] + " does not move it");
+      throw std::invalid_argument(std::string(who) + ": the step in " + free[c] +
+                                  " does not move it");
     const std::vector<double> rk = reduced.simulate(steps[c]);
     // full minus reduced slope per feature and its noise from the beds' paired differences
     std::vector<double> sl(nf, 0.0), sd(nf, 0.0);
@@ -1242,6 +1257,59 @@ FullInterval full_intervals(const FeatureSet& sur, const FeatureSet& reduced,
       jac[i * k + c] = std::isfinite(d) ? d : 0.0;
     }
   }
+  return out;
+}
+
+}  // namespace
+
+ModelParams gauss_newton_step(const FeatureSet& sur, const FeatureSet& reduced,
+                              const std::vector<std::string>& free, const ModelParams& point,
+                              const std::vector<std::vector<double>>& point_runs,
+                              const std::vector<ModelParams>& steps,
+                              const std::vector<std::vector<double>>& step_runs) {
+  const FullJacobian fj =
+      full_jacobian("gauss_newton_step", sur, reduced, free, point, point_runs, steps, step_runs);
+  const std::vector<double> m = mean_of_runs(point_runs);
+  const auto k = static_cast<Eigen::Index>(free.size());
+  std::vector<Eigen::Index> rows;
+  for (std::size_t i = 0; i < fj.idx.size(); ++i)
+    if (std::isfinite(m[fj.idx[i]])) rows.push_back(static_cast<Eigen::Index>(i));
+  Eigen::MatrixXd j(static_cast<Eigen::Index>(rows.size()), k);
+  Eigen::VectorXd r(static_cast<Eigen::Index>(rows.size()));
+  for (std::size_t a = 0; a < rows.size(); ++a) {
+    const auto i = static_cast<std::size_t>(rows[a]);
+    const Feature& ft = sur.features[fj.idx[i]];
+    r(static_cast<Eigen::Index>(a)) = (ft.observed - m[fj.idx[i]]) / ft.sigma;
+    for (Eigen::Index c = 0; c < k; ++c)
+      j(static_cast<Eigen::Index>(a), c) = fj.jac[i * free.size() + static_cast<std::size_t>(c)];
+  }
+  const Eigen::VectorXd du = j.colPivHouseholderQr().solve(r);
+  ModelParams q = point;
+  for (Eigen::Index c = 0; c < k; ++c) {
+    const ParameterInfo& pi = *fj.info[static_cast<std::size_t>(c)];
+    q.*(pi.field) = from_unit(pi, fj.u[static_cast<std::size_t>(c)] + du(c));
+  }
+  return q;
+}
+
+FullInterval full_intervals(const FeatureSet& sur, const FeatureSet& reduced,
+                            const std::vector<std::string>& free, const ModelParams& point,
+                            const std::vector<std::vector<double>>& point_runs,
+                            const std::vector<ModelParams>& steps,
+                            const std::vector<std::vector<double>>& step_runs,
+                            const std::vector<double>& noise_cov) {
+  const std::size_t nf = sur.features.size(), k = free.size();
+  if (noise_cov.size() != nf * nf)
+    throw std::invalid_argument("full_intervals: needs a noise covariance over the features");
+  const FullJacobian fj =
+      full_jacobian("full_intervals", sur, reduced, free, point, point_runs, steps, step_runs);
+  const std::vector<std::size_t>& idx = fj.idx;
+  const std::vector<double>& jac = fj.jac;
+  const std::vector<double>& u = fj.u;
+  const std::vector<const ParameterInfo*>& info = fj.info;
+  FullInterval out;
+  out.beds = static_cast<int>(point_runs.size());
+  out.slope_factor = fj.slope_factor;
   std::vector<double> s(idx.size() * idx.size());
   for (std::size_t a = 0; a < idx.size(); ++a)
     for (std::size_t b = 0; b < idx.size(); ++b)
@@ -1413,6 +1481,11 @@ void profile_ridge(FullRidge& r, const std::vector<double>& chi2) {
     const double b = from_unit(pi, r.unit_value[c] + r.t_hi * r.direction[c]);
     r.lo.push_back(std::min({r.wald_lo[c], a, b}));
     r.hi.push_back(std::max({r.wald_hi[c], a, b}));
+    for (std::size_t i = 0; i < r.refit.size() && i < n; ++i)
+      if (r.refit[i].size() == k && inside(i)) {
+        r.lo[c] = std::min(r.lo[c], r.refit[i][c]);
+        r.hi[c] = std::max(r.hi[c], r.refit[i][c]);
+      }
   }
   r.done = true;
 }
@@ -1849,8 +1922,10 @@ Diagnosis diagnose_full(const Diagnosis& reduced, const ScenarioRunner& r, const
             ", " + std::to_string(along.size()) + " points on the same " +
             std::to_string(so.test_beds) + " beds");
         const int before_ridge = full.runs();
+        std::vector<std::vector<double>> along_runs;
         const std::vector<std::vector<double>> means =
-            full.on_beds(along, so.test_beds, what.empty() ? "test_ridge" : "test_profile_" + what);
+            full.on_beds(along, so.test_beds, what.empty() ? "test_ridge" : "test_profile_" + what,
+                         nullptr, &along_runs);
         const std::vector<double>& at_point = fb[1];
         std::vector<const std::vector<double>*> all = {&at_point};
         for (const std::vector<double>& m : means) all.push_back(&m);
@@ -1860,6 +1935,58 @@ Diagnosis diagnose_full(const Diagnosis& reduced, const ScenarioRunner& r, const
           chi2.push_back(chi2_against(sur_t, t == 0.0 ? at_point : means[next++], false, all));
         profile_ridge(rp, chi2);
         rp.runs = full.runs() - before_ridge;
+        if (so.refit && !what.empty()) {
+          // the offsets that end the segment, one on each side of the lowest point
+          rp.chi2_path = chi2;
+          rp.refit.assign(rp.t.size(), {});
+          std::vector<std::size_t> ends;
+          for (const int dir : {-1, +1})
+            for (std::size_t i = rp.lowest;;) {
+              if (dir < 0 ? i == 0 : i + 1 >= rp.t.size()) break;
+              i = dir < 0 ? i - 1 : i + 1;
+              if (std::isfinite(chi2[i]) && chi2[i] - chi2[rp.lowest] <= rp.threshold) continue;
+              // the tested point itself is not refitted (the search's answer)
+              if (std::isfinite(chi2[i]) && i != rp.tested) ends.push_back(i);
+              break;
+            }
+          std::vector<std::string> others;
+          for (const std::string& n : rp.free)
+            if (n != what) others.push_back(n);
+          const int before_refit = full.runs();
+          for (const std::size_t i : ends) {
+            const std::size_t a = i < rp.tested ? i : i - 1;  // its index in along
+            const ModelParams& q = along[a];
+            const std::vector<std::vector<double>> q_runs(
+                along_runs.begin() + static_cast<std::ptrdiff_t>(a) * tb,
+                along_runs.begin() + static_cast<std::ptrdiff_t>(a + 1) * tb);
+            std::vector<ModelParams> q_steps;
+            for (const std::string& n : others)
+              q_steps.push_back(finite_difference_point(q, info_of(n), so.step));
+            say("full-scenario test: the profile of " + what + " refitted at offset " +
+                io::format_double(std::round(rp.t[i] * 1000) / 1000) + " (" +
+                std::to_string(others.size()) + " steps and the refit point on the same " +
+                std::to_string(so.test_beds) + " beds)");
+            std::vector<std::vector<double>> q_step_runs;
+            full.on_beds(q_steps, so.test_beds, "test_refit_" + what, nullptr, &q_step_runs);
+            const ModelParams q2 =
+                gauss_newton_step(sur_t, fs, others, q, q_runs, q_steps, q_step_runs);
+            const std::vector<double> m2 =
+                full.on_beds({q2}, so.test_beds, "test_refit_" + what)[0];
+            // comparable only on the same features: a refit run that lost one is not used
+            bool complete = true;
+            for (std::size_t f = 0; f < m2.size(); ++f)
+              if (sur_t.features[f].n_fit > 0 && std::isfinite(at_point[f]) &&
+                  !std::isfinite(m2[f]))
+                complete = false;
+            const double c2 = chi2_against(sur_t, m2, false, all);
+            if (complete && std::isfinite(c2) && c2 < chi2[i]) {
+              chi2[i] = c2;
+              for (const std::string& n : rp.free) rp.refit[i].push_back(q2.*(info_of(n).field));
+            }
+          }
+          rp.refit_runs = full.runs() - before_refit;
+          profile_ridge(rp, chi2);
+        }
         st.ridges.push_back(rp);
       }
     }

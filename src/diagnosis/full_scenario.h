@@ -241,6 +241,17 @@ std::vector<double> search_noise_covariance(const FeatureSet& sur, const Feature
                                             const std::vector<std::vector<double>>& each, int beds,
                                             int search_beds, BedEffect& e);
 
+/// One Gauss-Newton step of the parameters `free` from `point` on the full scenarios: the
+/// Jacobian as full_intervals builds it (arguments as there), the residuals of the mean of
+/// `point_runs` against the recordings in sur's sigmas over the fitted features (a feature some
+/// run lacks is left out), and the step that solves their linear least squares, each
+/// parameter clamped to its range. Every other parameter of `point` is kept.
+ModelParams gauss_newton_step(const FeatureSet& sur, const FeatureSet& reduced,
+                              const std::vector<std::string>& free, const ModelParams& point,
+                              const std::vector<std::vector<double>>& point_runs,
+                              const std::vector<ModelParams>& steps,
+                              const std::vector<std::vector<double>>& step_runs);
+
 /// The full-scenario intervals (FullInterval) of `point`, whose fitted parameters are `free`:
 /// `point_runs` its runs on the test beds, `steps[k]` its finite-difference point in free[k]
 /// and `step_runs` their runs on the same beds (beds consecutive per step), `reduced` the
@@ -274,7 +285,8 @@ std::vector<ModelParams> ridge_points(const FullRidge& r, const ModelParams& poi
 /// order; a non-finite one ends the segment there as if above the threshold): chi2_wald, the
 /// 95 % segment [t_lo, t_hi] about the lowest point by linear interpolation of Delta chi^2
 /// between neighbouring offsets (open on a side whose last offset is still inside), each
-/// parameter's lo and hi, and done. Throws std::invalid_argument for a size mismatch.
+/// parameter's lo and hi (with the values in r.refit of every offset inside the segment), and
+/// done. Throws std::invalid_argument for a size mismatch.
 void profile_ridge(FullRidge& r, const std::vector<double>& chi2);
 
 struct FullStageOptions {
@@ -302,6 +314,9 @@ struct FullStageOptions {
   /// With intervals: the profile of each of these fitted parameters (FullRidge::parameter),
   /// four points more each on the test's beds.
   std::vector<std::string> profile;
+  /// With profile: refit the other parameters where each profile's segment ends (FullRidge::
+  /// refit), (k - 1) steps and one refit point on the test's beds per offset.
+  bool refit = false;
   /// With the test on fresh beds: parameter sets to run on the same beds and score beside the
   /// tested points (FullEvaluation; name and model, evaluation_point of it).
   std::vector<std::pair<std::string, Model>> evaluate;

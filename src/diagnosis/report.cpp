@@ -335,6 +335,18 @@ nlohmann::json to_json(const Diagnosis& d) {
            {"segment", {rg.t_lo, rg.t_hi}},
            {"open", {rg.open_lo, rg.open_hi}},
            {"parameters", ps}});
+      if (!rg.chi2_path.empty()) {
+        nlohmann::json refits = nlohmann::json::array();
+        for (std::size_t i = 0; i < rg.refit.size(); ++i) {
+          if (rg.refit[i].empty()) continue;
+          nlohmann::json values;
+          for (std::size_t c = 0; c < rg.free.size(); ++c) values[rg.free[c]] = rg.refit[i][c];
+          refits.push_back({{"t", rg.t[i]}, {"chi2", rg.chi2[i]}, {"values", values}});
+        }
+        ridges.back()["chi2_straight_path"] = rg.chi2_path;
+        ridges.back()["refits"] = refits;
+        ridges.back()["refit_runs"] = rg.refit_runs;
+      }
     }
     nlohmann::json evaluated = nlohmann::json::array();
     for (const FullEvaluation& ev : st.evaluations)
@@ -955,6 +967,23 @@ void write_report(const Diagnosis& d, const std::filesystem::path& dir) {
       for (std::size_t i = 0; i < rg.t.size(); ++i)
         m << "| " << f3(rg.t[i]) << " | " << f3(rg.chi2[i]) << " | " << f3(rg.chi2[i] - lowest)
           << " | " << f3(rg.chi2_wald[i] - lowest) << " |\n";
+      if (!rg.chi2_path.empty()) {
+        m << "\nRefitted where the segment ended (the others one Gauss-Newton step there, "
+          << rg.refit_runs
+          << " runs made here); the table's chi2 is the better of the straight path and the "
+             "refit:\n\n";
+        bool any = false;
+        for (std::size_t i = 0; i < rg.t.size(); ++i) {
+          if (rg.refit[i].empty()) continue;
+          any = true;
+          m << "- offset " << f3(rg.t[i]) << ": straight path " << f3(rg.chi2_path[i]) << ", refit "
+            << f3(rg.chi2[i]) << " at";
+          for (std::size_t c = 0; c < rg.free.size(); ++c)
+            m << (c ? ", " : " ") << rg.free[c] << " " << f3(rg.refit[i][c]);
+          m << "\n";
+        }
+        if (!any) m << "- no refit fitted better than the straight path\n";
+      }
       m << "\nThe 95 % segment: [" << (rg.open_lo ? "<= " : "") << f3(rg.t_lo) << ", "
         << (rg.open_hi ? ">= " : "") << f3(rg.t_hi)
         << "]; each parameter's interval is the hull of its Wald interval and its range over "

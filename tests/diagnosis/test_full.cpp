@@ -3,6 +3,8 @@
 // the same extractors as the observed ones, and the per-kind chi-square of a full-scenario side.
 #include <gtest/gtest.h>
 
+#include <Eigen/Dense>
+
 #include <algorithm>
 #include <cmath>
 #include <fstream>
@@ -1425,6 +1427,44 @@ TEST(DiagnosisFull, FullIntervalsFollowTheFullScenariosSlopes) {
   EXPECT_THROW(full_intervals(fs, fs, free, p, {r0}, steps, {}, identity), std::invalid_argument);
   EXPECT_THROW(full_intervals(fs, fs, free, p, runs_at(p, 0, 0), {steps[0]}, {}, identity),
                std::invalid_argument);
+  // one Gauss-Newton step from a point off the truth (restitution +0.1), by hand: the
+  // Jacobian there (the full runs are the reduced model plus each bed's offset, so it is the
+  // reduced model's), the residuals of the runs' mean, the linear least squares
+  ModelParams off = p;
+  off.restitution += 0.1;
+  std::vector<ModelParams> off_steps(2, off);
+  off_steps[0].restitution += 0.06 * (0.99 - 0.05);
+  off_steps[1].static_friction += 0.06 * (1.5 - 0.02);
+  std::vector<std::vector<double>> off_step_runs;
+  for (const ModelParams& q : off_steps)
+    for (const auto& x : runs_at(q, 0.0, 0.0)) off_step_runs.push_back(x);
+  const ModelParams gn =
+      gauss_newton_step(fs, fs, free, off, runs_at(off, 0.0, 0.0), off_steps, off_step_runs);
+  {
+    const std::vector<double> s0 = fs.simulate(off);
+    Eigen::MatrixXd jm(static_cast<Eigen::Index>(idx.size()), 2);
+    Eigen::VectorXd rv(static_cast<Eigen::Index>(idx.size()));
+    for (std::size_t k = 0; k < 2; ++k) {
+      const std::vector<double> sk = fs.simulate(off_steps[k]);
+      for (std::size_t i = 0; i < idx.size(); ++i) {
+        const double d = (sk[idx[i]] - s0[idx[i]]) / h[k] / fs.features[idx[i]].sigma;
+        jm(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(k)) = std::isfinite(d) ? d : 0;
+      }
+    }
+    for (std::size_t i = 0; i < idx.size(); ++i)
+      rv(static_cast<Eigen::Index>(i)) =
+          (fs.features[idx[i]].observed - s0[idx[i]]) / fs.features[idx[i]].sigma;
+    const Eigen::VectorXd du = jm.colPivHouseholderQr().solve(rv);
+    const double u_e = (off.restitution - 0.05) / (0.99 - 0.05) + du(0);
+    const double u_f = (off.static_friction - 0.02) / (1.5 - 0.02) + du(1);
+    EXPECT_NEAR(gn.restitution, 0.05 + std::clamp(u_e, 0.0, 1.0) * (0.99 - 0.05), 1e-9);
+    EXPECT_NEAR(gn.static_friction, 0.02 + std::clamp(u_f, 0.0, 1.0) * (1.5 - 0.02), 1e-9);
+  }
+  // and it goes most of the way back to the truth the recordings were made at
+  EXPECT_LT(std::abs(gn.restitution - p.restitution), 0.3 * 0.1);
+  EXPECT_DOUBLE_EQ(gn.plasticity_ratio, off.plasticity_ratio);  // not a free parameter
+  EXPECT_THROW(gauss_newton_step(fs, fs, free, off, {r0}, off_steps, off_step_runs),
+               std::invalid_argument);
   // the ridge profile's inputs: the point normalised and both covariances, as computed above
   ASSERT_EQ(same.cov_naive.size(), 4u);
   for (std::size_t i = 0; i < 4; ++i) {
@@ -1570,6 +1610,17 @@ TEST(DiagnosisFull, RidgeProfileFollowsTheFullRunsAlongTheLeastDeterminedCombina
   EXPECT_NEAR(prq.lo[0], iv.lo[0], 1e-9);
   EXPECT_NEAR(prq.hi[0], iv.hi[0], 1e-9);
   EXPECT_NEAR(prq.t_hi * prq.direction[1], 0.99 * w, 1e-9);
+  // a refit point (FullRidge::refit) inside the segment widens the others' intervals to hold
+  // it; one outside the segment, or of the wrong size, does not
+  FullRidge rf = prq;
+  rf.refit.assign(rf.t.size(), {});
+  rf.refit[1] = {prq.lo[0] + 0.01, 0.02};  // plasticity 0.02, inside (offset -a)
+  rf.refit[0] = {0.05, 0.01};              // outside the segment
+  rf.refit[4] = {0.9};                     // not one value per parameter
+  profile_ridge(rf, pq);
+  EXPECT_NEAR(rf.lo[1], 0.02, 1e-12);
+  EXPECT_DOUBLE_EQ(rf.lo[0], prq.lo[0]);
+  EXPECT_DOUBLE_EQ(rf.hi[1], prq.hi[1]);
   try {
     ridge_plan(iv, "static_friction");
     ADD_FAILURE() << "an unfitted parameter's profile was planned";
