@@ -382,6 +382,10 @@ struct FullRidge {
   /// The segment still inside at its last evaluated point on that side (a parameter's range or
   /// the farthest point reached): the profile's interval is open there.
   bool open_lo = false, open_hi = false;
+  /// Indices into t of the offsets just outside the segment, below and above (the first whose
+  /// finite chi^2 is above the threshold); t.size() where the segment is open or ends at a
+  /// failed run.
+  std::size_t beyond_lo = 0, beyond_hi = 0;
   std::vector<double> wald_lo, wald_hi;  ///< FullInterval's intervals, per parameter
   std::vector<double> lo, hi;            ///< the hull of Wald and the 95 % segment, per parameter
   /// With FullStageOptions::refit, for a parameter's profile: the straight path is only the

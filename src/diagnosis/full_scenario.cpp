@@ -1452,8 +1452,9 @@ void profile_ridge(FullRidge& r, const std::vector<double>& chi2) {
   auto inside = [&](std::size_t i) {
     return std::isfinite(chi2[i]) && chi2[i] - chi2[best] <= r.threshold;
   };
-  // from the lowest point outwards to the first offset above the threshold
-  auto edge = [&](int dir, bool& open) {
+  // from the lowest point outwards to the first offset above the threshold (`beyond`)
+  auto edge = [&](int dir, bool& open, std::size_t& beyond) {
+    beyond = n;
     std::size_t i = best;
     for (;;) {
       const bool last = dir > 0 ? i + 1 >= n : i == 0;
@@ -1464,6 +1465,7 @@ void profile_ridge(FullRidge& r, const std::vector<double>& chi2) {
       const std::size_t j = dir > 0 ? i + 1 : i - 1;
       if (!inside(j)) {
         if (!std::isfinite(chi2[j])) return r.t[i];
+        beyond = j;
         const double di = chi2[i] - chi2[best], dj = chi2[j] - chi2[best];
         return r.t[i] + (r.threshold - di) / (dj - di) * (r.t[j] - r.t[i]);
       }
@@ -1471,8 +1473,8 @@ void profile_ridge(FullRidge& r, const std::vector<double>& chi2) {
     }
   };
   r.open_lo = r.open_hi = false;
-  r.t_lo = edge(-1, r.open_lo);
-  r.t_hi = edge(+1, r.open_hi);
+  r.t_lo = edge(-1, r.open_lo, r.beyond_lo);
+  r.t_hi = edge(+1, r.open_hi, r.beyond_hi);
   r.lo.clear();
   r.hi.clear();
   for (std::size_t c = 0; c < k; ++c) {
@@ -1940,15 +1942,9 @@ Diagnosis diagnose_full(const Diagnosis& reduced, const ScenarioRunner& r, const
           rp.chi2_path = chi2;
           rp.refit.assign(rp.t.size(), {});
           std::vector<std::size_t> ends;
-          for (const int dir : {-1, +1})
-            for (std::size_t i = rp.lowest;;) {
-              if (dir < 0 ? i == 0 : i + 1 >= rp.t.size()) break;
-              i = dir < 0 ? i - 1 : i + 1;
-              if (std::isfinite(chi2[i]) && chi2[i] - chi2[rp.lowest] <= rp.threshold) continue;
-              // the tested point itself is not refitted (the search's answer)
-              if (std::isfinite(chi2[i]) && i != rp.tested) ends.push_back(i);
-              break;
-            }
+          for (const std::size_t i : {rp.beyond_lo, rp.beyond_hi})
+            if (i < rp.t.size() && i != rp.tested)  // the tested point is the search's answer
+              ends.push_back(i);
           std::vector<std::string> others;
           for (const std::string& n : rp.free)
             if (n != what) others.push_back(n);
@@ -1995,7 +1991,9 @@ Diagnosis diagnose_full(const Diagnosis& reduced, const ScenarioRunner& r, const
     averaged = averaged_over_runs(sur_t, so.test_beds, &same, beds);
     ts = &averaged;
     st.test_beds = so.test_beds;
-    // the parameter sets the user asked for, on the same beds, scored beside the two points
+    // the parameter sets the user asked for, on the same beds, scored beside the two points;
+    // with each point's own scatter, from the test's sigmas without the check
+    const FeatureSet unchecked = averaged_over_runs(sur, so.test_beds, &same, beds);
     for (const auto& [name, model] : so.evaluate) {
       FullEvaluation ev;
       ev.name = name;
@@ -2018,7 +2016,6 @@ Diagnosis diagnose_full(const Diagnosis& reduced, const ScenarioRunner& r, const
       ev.p_joint = chi2_upper(ev.lr, ev.dof);
       if (so.test_beds > 1) {
         const auto tb = static_cast<std::ptrdiff_t>(so.test_beds);
-        const FeatureSet unchecked = averaged_over_runs(sur, so.test_beds, &same, beds);
         ev.deviance_own = own_scatter_deviance(unchecked, sur, ev_runs, {&f_final, &f_base});
         ev.deviance_point_own = own_scatter_deviance(
             unchecked, sur,

@@ -1580,12 +1580,15 @@ TEST(DiagnosisFull, RidgeProfileFollowsTheFullRunsAlongTheLeastDeterminedCombina
   EXPECT_NEAR(off.t_lo, -a + (thr - 3.0) / (21.0 - 3.0) * (-edge + a), 1e-12);
   EXPECT_NEAR(off.lo[0], value(0.05, 0.99, 0.5 + off.t_lo * s2), 1e-12);
   EXPECT_NEAR(off.hi[1], 0.9, 1e-12);
+  EXPECT_EQ(off.beyond_lo, 0u);  // the offset just outside, below; none above (open)
+  EXPECT_EQ(off.beyond_hi, 5u);
   // a failed run (no chi^2) ends the segment at its neighbour, not open
   FullRidge failed = r;
   profile_ridge(failed, {std::nan(""), 11.0, 10.0, 11.0, 12.0});
   EXPECT_NEAR(failed.t_lo, -a, 1e-12);
   EXPECT_FALSE(failed.open_lo);
   EXPECT_TRUE(failed.open_hi);
+  EXPECT_EQ(failed.beyond_lo, 5u);  // ended at a failed run: nothing outside to refit
   // refusals
   EXPECT_THROW(profile_ridge(failed, {1.0, 2.0}), std::invalid_argument);
   EXPECT_THROW(ridge_plan(FullInterval{}), std::invalid_argument);
