@@ -29,6 +29,12 @@ int main(int argc, char** argv) {
   app.add_option("--holdout", holdout, "replicates (last replicate of each condition) or none")
       ->check(CLI::IsMember({"replicates", "none"}))
       ->capture_default_str();
+  std::vector<std::string> held_out_conditions;
+  app.add_option("--holdout-condition", held_out_conditions,
+                 "hold out this condition whole, beside --holdout's replicates (its label as the "
+                 "report names it, e.g. \"compression 1.5 mm at 20 mm/s\", \"drop 60 mm\"): no fit "
+                 "reads it, so the held-out fit tests the model on a set-up it was not fitted to "
+                 "(repeatable)");
   app.add_option("--alpha", opt.alpha, "acceptance level (likelihood ratio, Holm)")
       ->capture_default_str();
   app.add_option("--starts", opt.starts, "optimiser starts per fit")->capture_default_str();
@@ -156,7 +162,8 @@ int main(int argc, char** argv) {
         std::fprintf(stderr, "[%6.1f s] %s\n", t, s.c_str());
       };
     diag::FeatureSet fs = diag::build_features(
-        set, holdout == "none" ? diag::Holdout::none : diag::Holdout::replicates);
+        set, holdout == "none" ? diag::Holdout::none : diag::Holdout::replicates,
+        held_out_conditions);
     if (!quiet)
       std::fprintf(stderr, "read %zu recordings: %zu conditions, %zu features\n",
                    set.recordings.size(), fs.conditions.size(), fs.features.size());

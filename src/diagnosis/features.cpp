@@ -333,7 +333,8 @@ void assign_scatter(std::vector<Feature>& fs, const std::vector<std::vector<doub
     return std::string(to_string(ft.kind)) + "|" + ft.type;
   };
   for (std::size_t f = 0; f < n; ++f) {
-    if (!std::isfinite(s2[f]) || fs[f].type.empty()) continue;
+    // a condition held out whole (n_fit 0) gives its own scatter, not the fitted features'
+    if (!std::isfinite(s2[f]) || fs[f].type.empty() || fs[f].n_fit == 0) continue;
     TypePool& t = types[type_key(fs[f])];
     t.members.push_back(f);
     if (std::find(t.conditions.begin(), t.conditions.end(), fs[f].condition) == t.conditions.end())
@@ -396,8 +397,10 @@ void assign_scatter(std::vector<Feature>& fs, const std::vector<std::vector<doub
     var *= nu / (nu - 2.0);
     ft.scatter_dof = nu;
     ft.sigma_single = std::sqrt(std::max(var, ft.floor * ft.floor));
-    ft.sigma = ft.sigma_single / std::sqrt(std::max(ft.n_fit, 1));
     if (ft.n_holdout > 0) ft.sigma_holdout = ft.sigma_single / std::sqrt(ft.n_holdout);
+    ft.sigma = ft.n_fit == 0 && ft.n_holdout > 0
+                   ? ft.sigma_holdout
+                   : ft.sigma_single / std::sqrt(std::max(ft.n_fit, 1));
   }
   if (!any) notes.push_back("no replicates: scatter assumed 5 % of each feature");
 }
@@ -425,7 +428,8 @@ std::string condition_key(const Recording& r) {
 
 }  // namespace
 
-FeatureSet build_features(const RecordingSet& set_in, Holdout holdout) {
+FeatureSet build_features(const RecordingSet& set_in, Holdout holdout,
+                          const std::vector<std::string>& held_out_conditions) {
   FeatureSet fs;
   fs.source = std::make_shared<const RecordingSet>(set_in);
   const RecordingSet& set = *fs.source;
@@ -450,11 +454,33 @@ FeatureSet build_features(const RecordingSet& set_in, Holdout holdout) {
     }
     it->second.push_back(&r);
   }
-  std::vector<std::vector<double>> all_reps;  // per feature of fs: fitted replicate values
+  {
+    std::string labels;
+    for (const auto& g : groups) labels += (labels.empty() ? "'" : ", '") + g.first + "'";
+    for (const std::string& h : held_out_conditions)
+      if (std::none_of(groups.begin(), groups.end(), [&](const auto& g) { return g.first == h; }))
+        throw InputError(set.dir,
+                         "held-out condition '" + h +
+                             "' is not a condition of this set (its conditions: " + labels + ")");
+    if (!groups.empty() && std::all_of(groups.begin(), groups.end(), [&](const auto& g) {
+          return std::find(held_out_conditions.begin(), held_out_conditions.end(), g.first) !=
+                 held_out_conditions.end();
+        }))
+      throw InputError(set.dir, "every condition is held out (" + labels + "): nothing to fit");
+  }
+  // per feature of fs: the replicate values its scatter is estimated from (the fitted ones; a
+  // condition held out whole: its held-out ones)
+  std::vector<std::vector<double>> all_reps;
   for (auto& [key, recs] : groups) {
     Condition c;
     c.label = key;
     c.kind = recs.front()->kind;
+    c.held_out = std::find(held_out_conditions.begin(), held_out_conditions.end(), key) !=
+                 held_out_conditions.end();
+    if (c.held_out)
+      fs.notes.push_back(key +
+                         ": held out whole (no fit reads it; its features are compared as "
+                         "held-out ones)");
     std::sort(recs.begin(), recs.end(),
               [](const Recording* a, const Recording* b) { return a->trial < b->trial; });
     c.first_feature = fs.features.size();
@@ -464,22 +490,28 @@ FeatureSet build_features(const RecordingSet& set_in, Holdout holdout) {
       f.condition = key;
       f.kind = c.kind;
       f.n_fit = static_cast<int>(fit_v.size());
-      f.observed = std::accumulate(fit_v.begin(), fit_v.end(), 0.0) / f.n_fit;
       f.n_holdout = static_cast<int>(ho_v.size());
       if (!ho_v.empty())
         f.observed_holdout = std::accumulate(ho_v.begin(), ho_v.end(), 0.0) / f.n_holdout;
+      f.observed = f.n_fit > 0 ? std::accumulate(fit_v.begin(), fit_v.end(), 0.0) / f.n_fit
+                               : f.observed_holdout;
       fs.features.push_back(f);
-      reps.push_back(fit_v);
+      reps.push_back(c.held_out ? ho_v : fit_v);
       reps_hold.push_back(ho_v);
     };
     if (c.kind == Kind::slide) {
       const Recording& r = *recs.front();
       std::vector<double> fit_v(r.angle_deg), ho_v;
-      if (holdout == Holdout::replicates && fit_v.size() >= 3) {
-        ho_v.push_back(fit_v.back());
-        fit_v.pop_back();
+      if (c.held_out) {
+        std::swap(fit_v, ho_v);
+        c.holdout = {&r};
+      } else {
+        if (holdout == Holdout::replicates && fit_v.size() >= 3) {
+          ho_v.push_back(fit_v.back());
+          fit_v.pop_back();
+        }
+        c.fit = {&r};
       }
-      c.fit = {&r};
       Feature f;
       f.phase = "static";
       f.name = "slip angle";
@@ -495,11 +527,12 @@ FeatureSet build_features(const RecordingSet& set_in, Holdout holdout) {
                            "' and is left out");
     } else {
       for (std::size_t i = 0; i < recs.size(); ++i) {
-        const bool ho = holdout == Holdout::replicates && recs.size() >= 3 && i + 1 == recs.size();
+        const bool ho = c.held_out || (holdout == Holdout::replicates && recs.size() >= 3 &&
+                                       i + 1 == recs.size());
         (ho ? c.holdout : c.fit).push_back(recs[i]);
       }
       if (c.kind == Kind::compression) {
-        const double depth = c.fit.front()->max_depth_mm * 1e-3;
+        const double depth = c.template_recording().max_depth_mm * 1e-3;
         std::vector<CompressionValues> fv, hv;
         for (const Recording* r : c.fit)
           fv.push_back(
@@ -507,9 +540,10 @@ FeatureSet build_features(const RecordingSet& set_in, Holdout holdout) {
         for (const Recording* r : c.holdout)
           hv.push_back(
               compression_values(r->time, r->displacement, r->force, depth, true, r->path));
+        const std::vector<CompressionValues>& tv = fv.empty() ? hv : fv;  // the template's side
         double noise = 0;
         bool tared = false;
-        for (const auto& v : fv) {
+        for (const auto& v : tv) {
           noise = std::max(noise, v.noise);
           tared = tared || v.n_ref == 0;
         }
@@ -539,8 +573,9 @@ FeatureSet build_features(const RecordingSet& set_in, Holdout holdout) {
           }
           const double sn = std::max(noise, 1e-5);
           f.floor =
-              sn * std::sqrt(1.0 / fv.front().samples[k] + 1.0 / std::max(fv.front().n_ref, 1));
-          const double mean = std::accumulate(a.begin(), a.end(), 0.0) / a.size();
+              sn * std::sqrt(1.0 / tv.front().samples[k] + 1.0 / std::max(tv.front().n_ref, 1));
+          const std::vector<double>& m_v = a.empty() ? b : a;
+          const double mean = std::accumulate(m_v.begin(), m_v.end(), 0.0) / m_v.size();
           if (k < nl) {
             f.phase = "loading";
           } else if (k < nl + nu) {
@@ -558,7 +593,7 @@ FeatureSet build_features(const RecordingSet& set_in, Holdout holdout) {
           add(f, a, b);
         }
       } else {  // drop
-        const Recording& r0 = *c.fit.front();
+        const Recording& r0 = c.template_recording();
         c.drop_height = r0.drop_height_mm * 1e-3;
         // the flight threshold: 6 pixel-noise SDs or 0.5 mm above rest, from the template
         DropValues probe = drop_values(r0.time, r0.x, r0.z, 5e-4, -1.0, r0.path);
@@ -568,13 +603,14 @@ FeatureSet build_features(const RecordingSet& set_in, Holdout holdout) {
           fv.push_back(drop_values(r->time, r->x, r->z, c.rest_offset, -1.0, r->path));
         for (const Recording* r : c.holdout)
           hv.push_back(drop_values(r->time, r->x, r->z, c.rest_offset, -1.0, r->path));
+        const std::vector<DropValues>& tv = fv.empty() ? hv : fv;  // the template's side
         std::size_t k_apex = 6;
         for (const auto& v : fv) k_apex = std::min(k_apex, v.apex.size());
         for (const auto& v : hv) k_apex = std::min(k_apex, v.apex.size());
         c.n_apex = static_cast<int>(k_apex);
         double vx = 0;
-        for (const auto& v : fv) vx += v.vx0;
-        c.vx0 = vx / fv.size();
+        for (const auto& v : tv) vx += v.vx0;
+        c.vx0 = vx / tv.size();
         fs.notes.push_back(key + ": pixel noise " + io::format_double(probe.sigma_px * 1e3) +
                            " mm (at rest), " + std::to_string(k_apex) + " bounces compared");
         const double frame = (r0.time.back() - r0.time.front()) / (r0.time.size() - 1);
@@ -588,12 +624,12 @@ FeatureSet build_features(const RecordingSet& set_in, Holdout holdout) {
         f.window_unit = "s";
         f.phase = "flight";
         f.window_lo = 0;
-        f.window_hi = fv.front().t_impact;
+        f.window_hi = tv.front().t_impact;
         f.name = "first-flight acceleration";
         f.type = f.name;
         f.unit = "m/s^2";
-        const double tf = fv.front().t_impact;
-        f.floor = probe.sigma_px * std::sqrt(180.0 / fv.front().frames_first) / (tf * tf);
+        const double tf = tv.front().t_impact;
+        f.floor = probe.sigma_px * std::sqrt(180.0 / tv.front().frames_first) / (tf * tf);
         collect([](const DropValues& v) { return v.accel; }, f);
         f.name = "landing time";
         f.type = f.name;
@@ -606,8 +642,8 @@ FeatureSet build_features(const RecordingSet& set_in, Holdout holdout) {
           f.name = "apex of bounce " + std::to_string(k + 1);
           f.type = f.name;
           f.unit = "m";
-          f.window_lo = fv.front().run_lo[k];
-          f.window_hi = fv.front().run_hi[k];
+          f.window_lo = tv.front().run_lo[k];
+          f.window_hi = tv.front().run_hi[k];
           f.floor = probe.sigma_px / std::sqrt(3.0);
           collect([k](const DropValues& v) { return v.apex[k]; }, f);
         }
@@ -615,7 +651,7 @@ FeatureSet build_features(const RecordingSet& set_in, Holdout holdout) {
         f.name = "roll-out after landing";
         f.type = f.name;
         f.unit = "m";
-        f.window_lo = k_apex > 0 ? fv.front().run_hi[k_apex - 1] : fv.front().t_impact;
+        f.window_lo = k_apex > 0 ? tv.front().run_hi[k_apex - 1] : tv.front().t_impact;
         f.window_hi = r0.time.back();
         f.floor = probe.sigma_px;
         collect([](const DropValues& v) { return v.roll; }, f);
@@ -647,7 +683,7 @@ std::vector<double> FeatureSet::simulate(const ModelParams& p) const {
   ++evaluations;
   std::vector<double> out(features.size(), kNaN);
   for (const Condition& c : conditions) {
-    const Recording& r = *c.fit.front();
+    const Recording& r = c.template_recording();
     double* o = out.data() + c.first_feature;
     if (c.kind == Kind::slide) {
       o[0] = simulate_slide(p, seed);
@@ -772,7 +808,8 @@ void profile_offsets(const FeatureSet& fs, std::vector<double>& sim) {
   // measures (build_features takes it as tared, and a held seed's pull after detachment is no
   // zero either), so an offset of the load cell is a nuisance parameter of its condition: it
   // is profiled out here, in closed form (the sigma^-2 weighted mean of observed - simulated
-  // over the condition's fitted features), and added to every simulated feature of the
+  // over the condition's fitted features, or its held-out ones in a condition held out whole:
+  // an offset is the load cell's, not the model's), and added to every simulated feature of the
   // condition. Done here, every chi^2, residual, Jacobian and score of the pipeline and of the
   // full-scenario stage sees the same profiled offset (the Jacobian then lies in the
   // complement of the offset's direction, as with an extra fitted parameter). On the
@@ -785,7 +822,7 @@ void profile_offsets(const FeatureSet& fs, std::vector<double>& sim) {
     for (std::size_t k = 0; k < c.n_features; ++k) {
       const std::size_t f = c.first_feature + k;
       const Feature& ft = fs.features[f];
-      if (ft.n_fit == 0 || !std::isfinite(sim[f]) || !(ft.sigma > 0)) continue;
+      if ((ft.n_fit == 0 && !c.held_out) || !std::isfinite(sim[f]) || !(ft.sigma > 0)) continue;
       const double w = 1.0 / (ft.sigma * ft.sigma);
       sw += w;
       swr += w * (ft.observed - sim[f]);
@@ -815,7 +852,7 @@ std::vector<double> features_from_recordings(const FeatureSet& fs,
         o[0] = std::accumulate(r.angle_deg.begin(), r.angle_deg.end(), 0.0) /
                static_cast<double>(r.angle_deg.size());
     } else if (c.kind == Kind::compression) {
-      const double depth = c.fit.front()->max_depth_mm * 1e-3;
+      const double depth = c.template_recording().max_depth_mm * 1e-3;
       const CompressionValues v =
           compression_values(r.time, r.displacement, r.force, depth, false, r.path);
       for (std::size_t k = 0; k < c.n_features; ++k) o[k] = v.v[k];
@@ -838,7 +875,7 @@ std::vector<double> features_from_recordings(const FeatureSet& fs,
 }
 
 std::vector<double> simulate_trace(const FeatureSet& fs, const Condition& c, const ModelParams& p) {
-  const Recording& r = *c.fit.front();
+  const Recording& r = c.template_recording();
   if (c.kind == Kind::compression) return simulate_compression(p, fs.seed, r.time, r.displacement);
   if (c.kind == Kind::drop) {
     DropTrajectory d = simulate_drop(p, fs.seed, c.drop_height, c.vx0, r.time);

@@ -33,10 +33,12 @@ struct Feature {
   std::string unit;                     ///< of observed and simulated values (SI)
   std::string window_unit;              ///< "mm" (displacement) or "s"
   double window_lo = 0, window_hi = 0;  ///< where in the recording it is measured
-  double observed = 0;                  ///< mean over the fitted replicates
-  double sigma = 0;                     ///< standard error of that mean
-  double sigma_single = 0;              ///< scatter of one replicate
-  double floor = 0;                     ///< measurement floor of one replicate
+  /// Mean over the fitted replicates; in a held-out condition (n_fit 0) that of its held-out
+  /// ones, as observed_holdout.
+  double observed = 0;
+  double sigma = 0;         ///< standard error of that mean (a held-out condition's: sigma_holdout)
+  double sigma_single = 0;  ///< scatter of one replicate
+  double floor = 0;         ///< measurement floor of one replicate
   /// Degrees of freedom of sigma_single's variance: its own (fitted replicates - 1) and the
   /// pooled prior's (kScatterPriorDof); sigma_single carries the t factor nu / (nu - 2) of
   /// them. 0: not estimated from replicates (set by hand).
@@ -53,6 +55,14 @@ struct Condition {
   std::string label;
   Kind kind = Kind::compression;
   std::vector<const Recording*> fit, holdout;
+  /// Held out whole (build_features' held_out_conditions): every replicate in `holdout`, none
+  /// fitted; its features have n_fit 0 and are compared only as held-out ones.
+  bool held_out = false;
+  /// The recording the condition is simulated on (its times, displacements, set-up): the first
+  /// fitted replicate, or the first held-out one of a condition held out whole.
+  const Recording& template_recording() const {
+    return fit.empty() ? *holdout.front() : *fit.front();
+  }
   double drop_height = 0, vx0 = 0;  ///< drop: release height and mean horizontal speed (SI)
   double rest_offset = 0;           ///< drop: threshold above rest for the flights (m)
   int n_apex = 0;                   ///< drop: bounces compared
@@ -127,7 +137,16 @@ enum class Holdout { replicates, none };
 
 /// Builds the features of a recording set. Throws seedsim::InputError naming a recording whose
 /// phases cannot be found (no contact in a compression, no landing in a drop).
-FeatureSet build_features(const RecordingSet& set, Holdout holdout);
+///
+/// `held_out_conditions`: labels of conditions (as Condition::label, e.g. "compression 1.5 mm
+/// at 20 mm/s", "drop 60 mm") held out whole, beside the `holdout` policy's replicates of the
+/// others: no fit reads them, and the held-out fit then tests the model where it was not
+/// fitted (a set-up, not only a replicate). Their features' scatter is their own replicates'
+/// (shrunk towards their phase's), kept out of the pools the fitted features' scatter is drawn
+/// from, so the fitted features are the same with and without them. A label that names no
+/// condition, or holding out every condition, is an InputError naming the set and the labels.
+FeatureSet build_features(const RecordingSet& set, Holdout holdout,
+                          const std::vector<std::string>& held_out_conditions = {});
 
 /// Adds to `sim` (features of `fs`) the load-cell offset of every condition whose offset is not
 /// measured (Condition::unknown_offset), profiled in closed form: the sigma^-2 weighted mean of

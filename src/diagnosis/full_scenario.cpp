@@ -208,7 +208,7 @@ std::vector<ScenarioRun> condition_runs(const FeatureSet& fs, const ModelParams&
   const std::string bed_tag = bed > 0 ? "_bed" + std::to_string(bed) : "";
   for (std::size_t i = 0; i < fs.conditions.size(); ++i) {
     const Condition& c = fs.conditions[i];
-    const Recording& r = *c.fit.front();
+    const Recording& r = c.template_recording();
     ScenarioRun run;
     run.kind = c.kind;
     run.tag = tag + "_" + std::to_string(i + 1) + "_" + to_string(c.kind) + bed_tag;

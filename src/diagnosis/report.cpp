@@ -100,6 +100,9 @@ nlohmann::json to_json(const Diagnosis& d) {
   j["located_mismatches"] = nlohmann::json::array();
   for (const PhaseStat& p : d.rounds.front().phases)
     if (p.flagged) j["located_mismatches"].push_back(phases_json({p})[0]);
+  j["held_out_conditions"] = nlohmann::json::array();
+  for (const Condition& c : d.features.conditions)
+    if (c.held_out) j["held_out_conditions"].push_back(c.label);
   j["baseline"] = fit_json(d.rounds.front().base);
   j["final"] = fit_json(d.final_fit);
   j["final_phases"] = phases_json(d.final_phases);
@@ -531,8 +534,8 @@ void write_report(const Diagnosis& d, const std::filesystem::path& dir) {
   for (std::size_t ci = 0; ci < d.features.conditions.size(); ++ci) {
     const Condition& c = d.features.conditions[ci];
     io::PlotSpec spec;
-    spec.title = c.label;
-    const Recording& rec = *c.fit.front();
+    spec.title = c.held_out ? c.label + " (held out)" : c.label;
+    const Recording& rec = c.template_recording();
     std::vector<io::Band> bands;
     for (const PhaseStat& p : r0.phases) {
       if (p.condition != c.label) continue;
@@ -807,6 +810,15 @@ void write_report(const Diagnosis& d, const std::filesystem::path& dir) {
     << f3(f.chi2_holdout) << " (" << f.n_holdout << ") |\n| held-out: rms residual (sigma) | "
     << f3(b.n_holdout ? std::sqrt(b.chi2_holdout / b.n_holdout) : 0) << " | "
     << f3(f.n_holdout ? std::sqrt(f.chi2_holdout / f.n_holdout) : 0) << " |\n";
+  {
+    std::string whole;
+    for (const Condition& c : d.features.conditions)
+      if (c.held_out) whole += (whole.empty() ? "" : ", ") + c.label;
+    if (!whole.empty())
+      m << "\nHeld out whole (every replicate; no fit reads them): " << whole
+        << "; the held-out features are theirs and those of any held-out replicates of the "
+           "other conditions.\n";
+  }
   if (d.full.done) {
     const FullCheck& c = d.full;
     m << "\n## Fit with the full scenarios\n\n"

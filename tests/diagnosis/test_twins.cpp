@@ -8,6 +8,7 @@
 #include <fstream>
 #include <thread>
 
+#include "common/error.h"
 #include "diagnosis/diagnose.h"
 #include "diagnosis/report.h"
 #include "diagnosis/synthesize.h"
@@ -205,4 +206,86 @@ TEST(DiagnosisTwins, NullCaseNothingMissingIn19Of20Seeds) {
     if (verdicts[i].rfind("Nothing missing", 0) != 0)
       std::printf("  seed %zu: %s\n", 100 + i, verdicts[i].c_str());
   EXPECT_GE(nothing.load(), 19) << all;
+}
+
+// A condition held out whole (`diagnose --holdout-condition`): the fit never reads it, so the
+// held-out fit tests the accepted mechanism on a set-up it was not fitted to. Here a deeper
+// compression (1.5 mm; the fitted one is 1 mm) beside the bundled example, every other
+// replicate fitted (Holdout::none).
+TEST(DiagnosisTwins, AConditionHeldOutWholeTestsTheModelWhereItWasNotFitted) {
+  const TwinSpec spec = read_twin_spec(kExample / "twin.toml");
+  const RecordingSet set = synthesize(spec);
+  TwinSpec deeper = spec;
+  deeper.compression = {{1.5e-3, spec.compression.front().speed, 4}};
+  deeper.drop.clear();
+  deeper.slide.clear();
+  deeper.seed = spec.seed + 100;
+  const RecordingSet extra = synthesize(deeper);
+  RecordingSet both = set;
+  for (Recording r : extra.recordings) {
+    r.file = "deeper_" + r.file;
+    both.recordings.push_back(r);
+  }
+  const std::string label = "compression 1.5 mm at 1 mm/s";
+  const FeatureSet plain = build_features(set, Holdout::none);
+  const FeatureSet alone = build_features(extra, Holdout::none);
+  const FeatureSet held = build_features(both, Holdout::none, {label});
+
+  // the fitted features are those of the set without the held-out condition, bit for bit
+  ASSERT_EQ(held.features.size(), plain.features.size() + alone.features.size());
+  for (std::size_t f = 0; f < plain.features.size(); ++f) {
+    EXPECT_EQ(held.features[f].observed, plain.features[f].observed) << f;
+    EXPECT_EQ(held.features[f].sigma, plain.features[f].sigma) << f;
+    EXPECT_EQ(held.features[f].n_fit, plain.features[f].n_fit) << f;
+    EXPECT_EQ(held.features[f].n_holdout, 0) << f;
+  }
+  // the held-out condition: every replicate held out, its scatter its own
+  ASSERT_EQ(held.conditions.size(), plain.conditions.size() + 1);
+  const Condition& hc = held.conditions.back();
+  EXPECT_TRUE(hc.held_out);
+  EXPECT_EQ(hc.label, label);
+  EXPECT_TRUE(hc.fit.empty());
+  EXPECT_EQ(hc.holdout.size(), 4u);
+  EXPECT_EQ(hc.template_recording().max_depth_mm, 1.5);
+  for (std::size_t k = 0; k < alone.features.size(); ++k) {
+    const Feature& h = held.features[plain.features.size() + k];
+    const Feature& a = alone.features[k];
+    EXPECT_EQ(h.n_fit, 0) << k;
+    EXPECT_EQ(h.n_holdout, 4) << k;
+    EXPECT_DOUBLE_EQ(h.observed_holdout, a.observed) << k;
+    EXPECT_DOUBLE_EQ(h.sigma_holdout, a.sigma) << k;
+  }
+
+  // diagnosed: adhesion is accepted on the fitted conditions and predicts the deeper one
+  const Model model = read_model(kExample / "model.toml");
+  const Diagnosis d = diagnose(held, model, quick());
+  ASSERT_FALSE(d.accepted.empty()) << d.verdict;
+  EXPECT_EQ(d.accepted.front(), "normal_adhesion") << d.verdict;
+  EXPECT_EQ(d.final_fit.n_holdout, static_cast<int>(alone.features.size()));
+  const Refit* accepted = nullptr;
+  for (const Refit& r : d.rounds.front().refits)
+    if (r.accepted) accepted = &r;
+  ASSERT_NE(accepted, nullptr);
+  EXPECT_TRUE(accepted->holdout_available);
+  EXPECT_GT(accepted->holdout_lo, 0.0);
+  // the baseline without adhesion cannot pull on withdrawal at any depth; the answer can
+  EXPECT_GT(d.rounds.front().base.chi2_holdout, 10.0 * alone.features.size());
+  EXPECT_LT(d.final_fit.chi2_holdout, 3.0 * alone.features.size());
+  std::printf(
+      "held-out deeper compression: chi2 %.1f -> %.1f on %zu features, gain %.1f [%.1f, %.1f]\n",
+      d.rounds.front().base.chi2_holdout, d.final_fit.chi2_holdout, alone.features.size(),
+      accepted->holdout_gain, accepted->holdout_lo, accepted->holdout_hi);
+
+  // refused: a label that is no condition (the error lists them), and holding out everything
+  try {
+    build_features(both, Holdout::none, {"drop 75 mm"});
+    ADD_FAILURE() << "an unknown condition was accepted";
+  } catch (const seedsim::InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("'drop 75 mm' is not a condition"), std::string::npos)
+        << e.what();
+    EXPECT_NE(std::string(e.what()).find("'drop 50 mm'"), std::string::npos) << e.what();
+  }
+  std::vector<std::string> every;
+  for (const Condition& c : plain.conditions) every.push_back(c.label);
+  EXPECT_THROW(build_features(set, Holdout::none, every), seedsim::InputError);
 }
