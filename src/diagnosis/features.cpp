@@ -56,7 +56,8 @@ struct CompressionValues {
   std::vector<int> samples;        // samples averaged per feature
   std::vector<double> t_lo, t_hi;  // time windows
   double offset = 0, noise = 0;
-  int n_ref = 0;  ///< samples the offset was estimated from
+  int n_ref = 0;        ///< samples the offset was estimated from
+  double touch = kNaN;  ///< force at first touch (kTouchFraction), offset removed
 };
 
 CompressionValues compression_values(const std::vector<double>& t, const std::vector<double>& d,
@@ -122,6 +123,32 @@ CompressionValues compression_values(const std::vector<double>& t, const std::ve
     out.t_lo.push_back(std::min(tl, th));
     out.t_hi.push_back(std::max(tl, th));
   };
+  {
+    // the force at first touch: a least-squares line through the loading samples from touch to
+    // kTouchFraction of the depth, read at touch (the rise is steep there, so a line keeps two
+    // sampling grids comparable); one sample: its value; none: the first past touch
+    const double reach = kTouchFraction * depth;
+    double n = 0, sd = 0, sf = 0, sdd = 0, sdf = 0;
+    std::size_t first = i_max;
+    for (std::size_t i = 0; i < i_max; ++i) {
+      if (d[i] < 0.0) continue;
+      first = std::min(first, i);
+      if (d[i] > reach) continue;
+      const double x = d[i], y = f[i] - out.offset;
+      n += 1;
+      sd += x;
+      sf += y;
+      sdd += x * x;
+      sdf += x * y;
+    }
+    const double det = n * sdd - sd * sd;
+    if (n >= 2 && det > 0)
+      out.touch = (sf * sdd - sd * sdf) / det;  // the line's value at touch (d = 0)
+    else if (n >= 1)
+      out.touch = sf / n;
+    else if (first < i_max)
+      out.touch = f[first] - out.offset;
+  }
   const double w = kHalfWindow * depth;
   for (double l : kLoadLevels) window(0, i_max, l * depth - w, l * depth + w);
   for (double l : kUnloadLevels) window(i_max + 1, d.size(), l * depth - w, l * depth + w);
@@ -548,13 +575,19 @@ FeatureSet build_features(const RecordingSet& set_in, Holdout holdout,
           tared = tared || v.n_ref == 0;
         }
         c.unknown_offset = tared;
+        c.touch_observed = 0;
+        for (const auto& v : tv) c.touch_observed += v.touch / static_cast<double>(tv.size());
         fs.notes.push_back(key + ": force noise " + io::format_double(noise * 1e3) +
                            (tared ? " mN (median absolute deviation after detachment); no approach "
                                     "samples, so no offset is removed from the recording (after "
                                     "detachment the seed may still hold soil) and the load cell's "
-                                    "offset is profiled out of the comparison instead"
+                                    "offset is taken from the force at first touch instead"
                                   : " mN (median absolute deviation without contact), offset "
                                     "removed"));
+        if (tared)
+          fs.notes.push_back(key + ": force at first touch " +
+                             io::format_double(std::round(c.touch_observed * 1e5) / 100) +
+                             " mN (the load cell's offset is the recorded minus the simulated)");
         const std::size_t nl = kLoadLevels.size(), nu = kUnloadLevels.size();
         for (std::size_t k = 0; k < nl + nu + 1; ++k) {
           std::vector<double> a, b;
@@ -681,8 +714,9 @@ FeatureSet build_features(const RecordingSet& set_in, Holdout holdout,
 
 std::vector<double> FeatureSet::simulate(const ModelParams& p) const {
   ++evaluations;
-  std::vector<double> out(features.size(), kNaN);
-  for (const Condition& c : conditions) {
+  std::vector<double> out(features.size(), kNaN), touch(conditions.size(), kNaN);
+  for (std::size_t ci = 0; ci < conditions.size(); ++ci) {
+    const Condition& c = conditions[ci];
     const Recording& r = c.template_recording();
     double* o = out.data() + c.first_feature;
     if (c.kind == Kind::slide) {
@@ -692,6 +726,7 @@ std::vector<double> FeatureSet::simulate(const ModelParams& p) const {
       const CompressionValues v =
           compression_values(r.time, r.displacement, f, r.max_depth_mm * 1e-3, false, r.path);
       for (std::size_t k = 0; k < c.n_features; ++k) o[k] = v.v[k];
+      touch[ci] = v.touch;
     } else {
       const DropTrajectory d = simulate_drop(p, seed, c.drop_height, c.vx0, r.time);
       // the same first-flight estimator as on the recording; apexes from the simulation's
@@ -755,7 +790,7 @@ std::vector<double> FeatureSet::simulate(const ModelParams& p) const {
       }
     }
   }
-  profile_offsets(*this, out);
+  touch_offsets(*this, out, touch);
   return out;
 }
 
@@ -803,32 +838,31 @@ std::vector<double> feature_correlation(const FeatureSet& fs) {
   return r;
 }
 
-void profile_offsets(const FeatureSet& fs, std::vector<double>& sim) {
+void touch_offsets(const FeatureSet& fs, std::vector<double>& sim,
+                   const std::vector<double>& touch_sim) {
   // A compression recorded without approach samples has a load-cell zero nothing in it
   // measures (build_features takes it as tared, and a held seed's pull after detachment is no
-  // zero either), so an offset of the load cell is a nuisance parameter of its condition: it
-  // is profiled out here, in closed form (the sigma^-2 weighted mean of observed - simulated
-  // over the condition's fitted features, or its held-out ones in a condition held out whole:
-  // an offset is the load cell's, not the model's), and added to every simulated feature of the
-  // condition. Done here, every chi^2, residual, Jacobian and score of the pipeline and of the
-  // full-scenario stage sees the same profiled offset (the Jacobian then lies in the
-  // complement of the offset's direction, as with an extra fitted parameter). On the
-  // full-scenario twin (offset 2 mN, no approach samples) the truth's pull-off forces were
-  // 1.3-1.8 sigma off by the offset alone; with approach samples (the bundled example) the
-  // offset is measured and removed from the recording instead, and nothing is profiled.
-  for (const Condition& c : fs.conditions) {
-    if (!c.unknown_offset) continue;
-    double sw = 0, swr = 0;
-    for (std::size_t k = 0; k < c.n_features; ++k) {
-      const std::size_t f = c.first_feature + k;
-      const Feature& ft = fs.features[f];
-      if ((ft.n_fit == 0 && !c.held_out) || !std::isfinite(sim[f]) || !(ft.sigma > 0)) continue;
-      const double w = 1.0 / (ft.sigma * ft.sigma);
-      sw += w;
-      swr += w * (ft.observed - sim[f]);
-    }
-    if (!(sw > 0)) continue;
-    const double offset = swr / sw;
+  // zero either), so the offset is a nuisance parameter of its condition. It is read where the
+  // contact's force is known from the set-up rather than from the contact law: at first touch
+  // (the recording's zero of displacement, where a texture analyser reaches its trigger force,
+  // with or without adhesion), as the recorded force there minus the simulated one, and added
+  // to every simulated feature of the condition. Done here, every chi^2, residual, Jacobian and
+  // score of the pipeline and of the full-scenario stage sees the same offset.
+  // Until 2026-12-25 the offset was profiled instead, as the sigma^-2 weighted mean of observed
+  // - simulated over the condition's features. Those weights are largest on the pull-off and
+  // detached forces (sigma 1.5 mN against 10-70 mN on loading), so the profiled offset took
+  // the weight of the soil a seed holds after detachment for the load cell's zero: on the
+  // 5-replicate full twin the model without adhesion had its withdrawal fitted by an offset of
+  // -3.7 mN (the truth's is +2 mN), and a deeper compression held out whole told the two models
+  // apart by a held-out chi^2 of 4 only. With approach samples (the bundled example) the offset
+  // is measured and removed from the recording instead, and nothing is added here.
+  if (touch_sim.size() != fs.conditions.size())
+    throw std::invalid_argument("touch_offsets: one simulated touch force per condition");
+  for (std::size_t ci = 0; ci < fs.conditions.size(); ++ci) {
+    const Condition& c = fs.conditions[ci];
+    if (!c.unknown_offset || !std::isfinite(c.touch_observed) || !std::isfinite(touch_sim[ci]))
+      continue;
+    const double offset = c.touch_observed - touch_sim[ci];
     for (std::size_t k = 0; k < c.n_features; ++k)
       if (std::isfinite(sim[c.first_feature + k])) sim[c.first_feature + k] += offset;
   }
@@ -838,7 +872,7 @@ std::vector<double> features_from_recordings(const FeatureSet& fs,
                                              const std::vector<const Recording*>& per_condition) {
   if (per_condition.size() != fs.conditions.size())
     throw std::invalid_argument("features_from_recordings: one simulated recording per condition");
-  std::vector<double> out(fs.features.size(), kNaN);
+  std::vector<double> out(fs.features.size(), kNaN), touch(fs.conditions.size(), kNaN);
   for (std::size_t ci = 0; ci < fs.conditions.size(); ++ci) {
     const Condition& c = fs.conditions[ci];
     if (!per_condition[ci]) continue;  // no simulation of this condition: its features stay NaN
@@ -856,6 +890,7 @@ std::vector<double> features_from_recordings(const FeatureSet& fs,
       const CompressionValues v =
           compression_values(r.time, r.displacement, r.force, depth, false, r.path);
       for (std::size_t k = 0; k < c.n_features; ++k) o[k] = v.v[k];
+      touch[ci] = v.touch;
     } else {
       try {
         const DropValues v = drop_values(r.time, r.x, r.z, c.rest_offset, -1.0, r.path);
@@ -870,7 +905,7 @@ std::vector<double> features_from_recordings(const FeatureSet& fs,
       }
     }
   }
-  profile_offsets(fs, out);
+  touch_offsets(fs, out, touch);
   return out;
 }
 

@@ -13,6 +13,7 @@
 // pooled scatter of its phase (few replicates give poor variances) and never below the
 // measurement floor estimated from the data (pre-contact force noise, pixel noise at rest).
 #include <functional>
+#include <limits>
 #include <memory>
 #include <string>
 #include <vector>
@@ -67,8 +68,12 @@ struct Condition {
   double rest_offset = 0;           ///< drop: threshold above rest for the flights (m)
   int n_apex = 0;                   ///< drop: bounces compared
   /// compression without approach samples: the load cell's offset is not measured, and is
-  /// profiled out of every comparison (profile_offsets)
+  /// taken from the force at first touch in every comparison (touch_offsets)
   bool unknown_offset = false;
+  /// compression: the force at first touch (a line through the loading samples from touch to
+  /// kTouchFraction of the depth, at touch), mean over the replicates the features are observed
+  /// from (N; NaN for the other kinds)
+  double touch_observed = std::numeric_limits<double>::quiet_NaN();
   std::size_t first_feature = 0, n_features = 0;
   /// Correlation of the condition's features across its fitted replicates, shrunk towards the
   /// identity (stats.h shrunk_correlation, a prior of 4 pseudo-replicates), n_features^2
@@ -148,11 +153,18 @@ enum class Holdout { replicates, none };
 FeatureSet build_features(const RecordingSet& set, Holdout holdout,
                           const std::vector<std::string>& held_out_conditions = {});
 
-/// Adds to `sim` (features of `fs`) the load-cell offset of every condition whose offset is not
-/// measured (Condition::unknown_offset), profiled in closed form: the sigma^-2 weighted mean of
-/// observed - simulated over the condition's fitted features. FeatureSet::simulate and
+/// The compression's force at first touch is read from a line through the loading samples
+/// from touch to this fraction of the depth, at touch.
+inline constexpr double kTouchFraction = 0.03;
+
+/// Adds to `sim` (features of `fs`) the load-cell offset of every compression condition whose
+/// offset is not measured (Condition::unknown_offset): the recorded force at first touch minus
+/// the simulated one, `touch_sim` (one per condition, N; NaN: none, no offset added). At first
+/// touch the contact carries only the trigger force, with or without adhesion, so the offset
+/// takes nothing from the withdrawal, where a seed holding soil pulls. FeatureSet::simulate and
 /// features_from_recordings apply it, so every comparison sees it.
-void profile_offsets(const FeatureSet& fs, std::vector<double>& sim);
+void touch_offsets(const FeatureSet& fs, std::vector<double>& sim,
+                   const std::vector<double>& touch_sim);
 
 /// The correlation of the features' noise across replicates, n x n row-major over all features:
 /// each condition's shrunk replicate correlation (Condition::corr) on the diagonal blocks, zero

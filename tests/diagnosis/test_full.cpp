@@ -432,38 +432,63 @@ TEST(DiagnosisFull, FullTwinLandingTimesShareTheirScatter) {
   EXPECT_GT(t[0]->sigma_single, 0.5 * t[1]->sigma_single);
 }
 
-// A compression without approach samples: the load cell's offset is profiled out in closed
-// form, the sigma^-2 weighted mean of observed - simulated over the fitted features, added to
-// every simulated feature of the condition (and nothing is done to a measured offset).
-TEST(DiagnosisFull, UnmeasuredLoadCellOffsetIsProfiledOut) {
-  FeatureSet fs;
-  Condition c;
-  c.kind = Kind::compression;
-  c.first_feature = 0;
-  c.n_features = 3;
-  c.unknown_offset = true;
-  fs.conditions = {c};
-  const double obs[] = {0.100, -0.003, -0.004}, sig[] = {0.02, 0.001, 0.002};
-  for (int k = 0; k < 3; ++k) {
-    Feature f;
-    f.kind = Kind::compression;
-    f.observed = obs[k];
-    f.sigma = sig[k];
-    f.n_fit = 2;
-    fs.features.push_back(f);
+// A compression without approach samples: the load cell's offset is the recorded minus the
+// simulated force at first touch, added to every simulated feature of the condition (and
+// nothing is done to a measured offset).
+TEST(DiagnosisFull, UnmeasuredLoadCellOffsetIsTakenFromTheTouch) {
+  // A texture-analyser curve that starts at its trigger (no approach samples: the load cell's
+  // zero is not measured), ends its withdrawal with the seed holding soil (-6 mN), and is read
+  // through a load cell 2 mN off. Its simulation is the same curve without the offset. The
+  // offset is read at first touch, recorded minus simulated, so the simulation's features come
+  // out as the recording's, the held seed's pull included (an offset profiled over the
+  // features, as before 2026-12-25, would have taken the pull for the zero).
+  Recording r;
+  r.kind = Kind::compression;
+  r.file = "c.csv";
+  r.trial = 1;
+  r.probe_speed_mm_s = 20;
+  r.max_depth_mm = 1.0;
+  const double v = 0.02, depth = 1e-3, trigger = 0.001, offset = 0.002;
+  for (int i = 0; i <= 400; ++i) {
+    const double t = i * 5e-4;
+    const double d = t * v <= depth ? t * v : 2 * depth - t * v;
+    double f = d > 0 ? trigger + 0.3 * std::pow(d / depth, 1.5) : 0.0;
+    if (t * v <= depth && d == 0) f = trigger;
+    if (t * v > depth && d < 0.5 * depth) f = -0.006;  // held on the way up and after
+    r.time.push_back(t);
+    r.displacement.push_back(d);
+    r.force.push_back(f);
   }
-  std::vector<double> sim = {0.110, -0.005, -0.007};
-  // residuals -0.010 (w 2500), 0.002 (w 1e6), 0.003 (w 2.5e5): offset
-  // (-25 + 2000 + 750) / (2500 + 1e6 + 2.5e5) = 2725 / 1252500 = 0.0021756487
-  profile_offsets(fs, sim);
-  const double off = 2725.0 / 1252500.0;
-  EXPECT_NEAR(sim[0], 0.110 + off, 1e-15);
-  EXPECT_NEAR(sim[1], -0.005 + off, 1e-15);
-  EXPECT_NEAR(sim[2], -0.007 + off, 1e-15);
-  fs.conditions[0].unknown_offset = false;
-  std::vector<double> same = {0.110, -0.005, -0.007};
-  profile_offsets(fs, same);
-  EXPECT_EQ(same[1], -0.005);
+  Recording recorded = r;
+  for (double& f : recorded.force) f += offset;
+  RecordingSet set;
+  set.name = "offset";
+  set.recordings = {recorded, recorded};
+  set.recordings[1].trial = 2;
+  const FeatureSet fs = build_features(set, Holdout::none);
+  ASSERT_EQ(fs.conditions.size(), 1u);
+  ASSERT_TRUE(fs.conditions[0].unknown_offset);
+  // the line through the samples to 0.03 mm, at touch: the trigger, the offset, and the
+  // Hertzian rise's small line bias
+  EXPECT_NEAR(fs.conditions[0].touch_observed, trigger + offset, 1e-3);
+  const std::vector<double> sim = features_from_recordings(fs, {&r});
+  ASSERT_EQ(sim.size(), fs.features.size());
+  for (std::size_t f = 0; f < sim.size(); ++f)
+    EXPECT_NEAR(sim[f], fs.features[f].observed, 1e-12) << fs.features[f].name;
+  EXPECT_NEAR(fs.features.back().observed, -0.006 + offset, 1e-12);  // the held pull, kept
+  // by hand: the offset is the touch difference, added to every feature of the condition
+  FeatureSet one = fs;
+  std::vector<double> raw(fs.features.size(), 0.01);
+  touch_offsets(one, raw, {0.0005});
+  EXPECT_NEAR(raw[0], 0.01 + fs.conditions[0].touch_observed - 0.0005, 1e-15);
+  // a measured offset (approach samples) or no simulated touch: nothing added
+  std::vector<double> same(fs.features.size(), 0.01);
+  touch_offsets(one, same, {std::nan("")});
+  EXPECT_EQ(same[0], 0.01);
+  one.conditions[0].unknown_offset = false;
+  touch_offsets(one, same, {0.0005});
+  EXPECT_EQ(same[0], 0.01);
+  EXPECT_THROW(touch_offsets(one, same, {}), std::invalid_argument);
 }
 
 // A single-seed slide run whose seed held writes no data row, only "# trial 1: no slip up to
