@@ -18,13 +18,16 @@ int main(int argc, char** argv) {
       "rolling_resistance, tangential_stiffness, rate_dependent_damping, air_drag), refit with "
       "it, and test it (boundary-aware likelihood ratio, AICc/BIC with the effective n, held-out "
       "replicates). Writes diagnosis.json, diagnosis.md and overlay PNGs; prints the verdict."};
-  std::string recordings, model_file, out = "diagnosis_out", holdout = "replicates";
+  std::vector<std::string> recordings;
+  std::string model_file, out = "diagnosis_out", holdout = "replicates";
   diag::DiagnoseOptions opt;
-  app.add_option("recordings", recordings, "recording set folder (with experiment.toml)")
+  app.add_option("recordings", recordings,
+                 "recording set folder (with experiment.toml); several: one set of their "
+                 "recordings (the same seed and soil, e.g. a condition recorded later)")
       ->required();
   app.add_option("--model", model_file,
                  "model.toml: [model] start values and `mechanisms = [...]` switched on "
-                 "(default: <recordings>/../model.toml)");
+                 "(default: <first recordings>/../model.toml)");
   app.add_option("--out", out, "report folder")->capture_default_str();
   app.add_option("--holdout", holdout, "replicates (last replicate of each condition) or none")
       ->check(CLI::IsMember({"replicates", "none"}))
@@ -144,12 +147,17 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   CLI11_PARSE(app, argc, argv);
   try {
-    std::filesystem::path rec_dir(recordings);
-    if (!rec_dir.has_filename()) rec_dir = rec_dir.parent_path();  // "recordings/"
-
+    std::vector<diag::RecordingSet> sets;
+    std::filesystem::path rec_dir;
+    for (const std::string& rd : recordings) {
+      std::filesystem::path dir(rd);
+      if (!dir.has_filename()) dir = dir.parent_path();  // "recordings/"
+      if (rec_dir.empty()) rec_dir = dir;
+      sets.push_back(diag::read_recording_set(dir));
+    }
     std::filesystem::path mf = model_file.empty() ? rec_dir.parent_path() / "model.toml"
                                                   : std::filesystem::path(model_file);
-    const diag::RecordingSet set = diag::read_recording_set(rec_dir);
+    const diag::RecordingSet set = diag::merge_recording_sets(sets);
     if (!std::filesystem::exists(mf)) throw InputError(mf, "model file not found (give --model)");
     const diag::Model model = diag::read_model(mf);
     std::vector<std::pair<std::string, diag::Model>> evaluated;  // read before any run

@@ -278,6 +278,41 @@ double* numeric_key(Recording& r, std::string_view key) {
   return nullptr;
 }
 
+RecordingSet merge_recording_sets(const std::vector<RecordingSet>& sets) {
+  if (sets.empty()) throw std::invalid_argument("merge_recording_sets: no set");
+  RecordingSet out = sets.front();
+  for (std::size_t k = 1; k < sets.size(); ++k) {
+    const RecordingSet& s = sets[k];
+    const std::filesystem::path manifest = s.dir / "experiment.toml";
+    auto differs = [&](const std::string& key, const std::string& a, const std::string& b) {
+      throw InputError(manifest, "experiment." + key + " " + b + " differs from " + a + " in " +
+                                     (sets.front().dir / "experiment.toml").string() +
+                                     ": the sets to merge must describe the same seed and soil");
+    };
+    if (!s.seed.empty() && !out.seed.empty() && s.seed != out.seed)
+      differs("seed", "'" + out.seed + "'", "'" + s.seed + "'");
+    if (s.seed_mass_g > 0 && out.seed_mass_g > 0 &&
+        std::abs(s.seed_mass_g - out.seed_mass_g) > 1e-9 * out.seed_mass_g)
+      differs("seed_mass_g", io::format_double(out.seed_mass_g), io::format_double(s.seed_mass_g));
+    if (s.soil_moisture_percent >= 0 && out.soil_moisture_percent >= 0 &&
+        s.soil_moisture_percent != out.soil_moisture_percent)
+      differs("soil_moisture_percent", io::format_double(out.soil_moisture_percent),
+              io::format_double(s.soil_moisture_percent));
+    if (out.seed.empty()) out.seed = s.seed;
+    if (!(out.seed_mass_g > 0)) out.seed_mass_g = s.seed_mass_g;
+    if (out.soil_moisture_percent < 0) out.soil_moisture_percent = s.soil_moisture_percent;
+    for (Recording r : s.recordings) {
+      // a file name another set uses too is named by its path, so notes and conditions keyed
+      // by file (a slide, a repose) stay apart
+      if (std::any_of(out.recordings.begin(), out.recordings.end(),
+                      [&](const Recording& o) { return o.file == r.file; }))
+        r.file = (s.dir / r.file).string();
+      out.recordings.push_back(std::move(r));
+    }
+  }
+  return out;
+}
+
 RecordingSet read_recording_set(const std::filesystem::path& dir) {
   const std::filesystem::path manifest = dir / "experiment.toml";
   if (!std::filesystem::exists(manifest))

@@ -73,6 +73,13 @@ double* numeric_key(Recording& r, std::string_view key);
 /// Reads <dir>/experiment.toml and every CSV it names. Throws seedsim::InputError.
 RecordingSet read_recording_set(const std::filesystem::path& dir);
 
+/// One recording set of several, e.g. lab sessions of the same seed and soil, or a condition
+/// recorded later: the recordings of every set in order (a file name an earlier set uses is
+/// replaced by the file's path), the first set's folder and name. The
+/// sets must describe the same seed (experiment.seed, seed_mass_g and soil_moisture_percent
+/// alike where given); otherwise a seedsim::InputError names the set that differs and the key.
+RecordingSet merge_recording_sets(const std::vector<RecordingSet>& sets);
+
 /// Reads one CSV of the given kind into `r` (its data fields). Throws seedsim::InputError.
 void read_recording_csv(const std::filesystem::path& file, Recording& r);
 

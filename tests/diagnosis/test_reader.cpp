@@ -183,3 +183,35 @@ TEST(DiagnosisReader, BundledExample) {
                                             "src/diagnosis/examples/adhesion_concealed/recordings");
   EXPECT_EQ(s.recordings.size(), 13u);
 }
+
+// Several sets as one (`diagnose setA setB`): a condition recorded later beside the full
+// twin's set. Its recordings follow, a file name the first set uses too is named by its path,
+// and a set of another seed is refused naming its manifest and the key.
+TEST(DiagnosisReader, SetsOfTheSameSeedMerge) {
+  const auto ex =
+      std::filesystem::path(SEEDSIM_SOURCE_DIR) / "src/diagnosis/examples/adhesion_concealed_full5";
+  const RecordingSet a = read_recording_set(ex / "recordings");
+  const RecordingSet b = read_recording_set(ex / "deeper" / "recordings");
+  const RecordingSet m = merge_recording_sets({a, b});
+  ASSERT_EQ(m.recordings.size(), a.recordings.size() + b.recordings.size());
+  EXPECT_EQ(m.dir, a.dir);
+  EXPECT_EQ(m.name, a.name);
+  EXPECT_EQ(m.seed_mass_g, a.seed_mass_g);
+  for (std::size_t i = 0; i < a.recordings.size(); ++i)
+    EXPECT_EQ(m.recordings[i].file, a.recordings[i].file);
+  const Recording& later = m.recordings[a.recordings.size()];
+  EXPECT_EQ(later.file, (b.dir / "compression_1_1.csv").string());  // a's has that name too
+  EXPECT_EQ(later.max_depth_mm, 1.5);
+  EXPECT_EQ(later.force, b.recordings.front().force);
+
+  RecordingSet heavier = b;
+  heavier.seed_mass_g = 0.35;
+  try {
+    merge_recording_sets({a, heavier});
+    ADD_FAILURE() << "sets of different seed masses merged";
+  } catch (const InputError& e) {
+    const std::string w = e.what();
+    EXPECT_NE(w.find((b.dir / "experiment.toml").string()), std::string::npos) << w;
+    EXPECT_NE(w.find("experiment.seed_mass_g 0.35 differs from 0.31"), std::string::npos) << w;
+  }
+}
