@@ -65,19 +65,21 @@ Outcome diagnose_full_twin(const std::string& example) {
 
 }  // namespace
 
-// The 5-replicate full twin: adhesion concealed (the reduced model alone names nothing); the
-// full stage names it, and on fresh beds the point with it beats the best point without it by
-// the likelihood ratio and the information criterion, with the surface energy within 25 % of
-// the truth and the held-out fit better. It is not asserted confirmed: since the search runs on
-// its own bed (kSearchBedSeed), not on the first replicate's, the held-out gain's 95 % interval
-// reaches below zero (34.5 [-3.1, 72.1] with the recordings' scatter checked against the
-// test's runs; diagnosis README). Friction is not asserted either: the stage ends at 0.178
-// against 0.10.
+// The 5-replicate full twin: adhesion concealed on the slide (friction stands in for it). The
+// reduced model alone names it but, unfaithful to the full scenarios, at a third of the truth
+// (0.875 J/m^2); the full stage names it, and on fresh beds the point with it beats the best
+// point without it by the likelihood ratio (610.6) and the information criterion, with the
+// surface energy within 25 % of the truth (2.19 J/m^2 against 2.7), and improves the held-out
+// replicates beyond their noise (gain 243.7 [131.0, 356.4]): confirmed. Until 2026-12-25 the
+// load-cell offset of these untared compressions was profiled over the features and took a
+// held seed's pull for the zero, which concealed adhesion in the withdrawal too (then: not
+// confirmed, gain 34.5 [-3.1, 72.1]); it is now read at first touch. Friction is not
+// asserted: the stage ends at 0.221 against 0.10 (its interval [0.147, 0.294] misses it).
 TEST(DiagnosisFullTwins, ConcealedAdhesionIsNamedAndRecoveredOnTheFiveReplicateTwin) {
   const Outcome o = diagnose_full_twin("adhesion_concealed_full5");
   const Diagnosis& d = o.d;
   EXPECT_TRUE(d.corrected);
-  EXPECT_NE(d.uncorrected_verdict.find("Nothing missing"), std::string::npos)
+  EXPECT_NE(d.uncorrected_verdict.find("Missing: normal_adhesion"), std::string::npos)
       << d.uncorrected_verdict;
   const FullStage& st = d.stage;
   ASSERT_EQ(st.tested, std::vector<std::string>{"normal_adhesion"}) << d.verdict;
@@ -87,11 +89,12 @@ TEST(DiagnosisFullTwins, ConcealedAdhesionIsNamedAndRecoveredOnTheFiveReplicateT
   EXPECT_LT(st.p, 0.01);
   EXPECT_LT(st.d_aicc, -4.0);
   EXPECT_LT(st.chi2_final_holdout, st.chi2_base_holdout);
-  EXPECT_GT(st.holdout_gain, 0.0);
+  EXPECT_GT(st.holdout_lo, 0.0);
+  EXPECT_TRUE(st.accepted) << d.verdict;
   // the tested point's own interval from the full scenarios (slopes on the 5 test beds) holds
-  // the true surface energy (2.284 [1.21, 3.36] at bed 501; restitution's, 0.922 [0.701, 0.99],
-  // misses 0.7 narrowly, friction's 0.178 [0.153, 0.203] misses 0.10 and plasticity's 0.71
-  // [0.53, 0.9] misses 0.41: they are not asserted); the surrogate's own interval is not
+  // the true surface energy (2.189 [1.11, 3.27] at bed 501; restitution's, 0.934 [0.546, 0.99],
+  // holds 0.7, friction's 0.221 [0.147, 0.294] misses 0.10 and plasticity's 0.756 [0.643,
+  // 0.87] misses 0.41: they are not asserted); the surrogate's own interval is not
   // widened by the search bed (its sandwich scale below 1: the bed's common error is not what
   // moves the answer)
   ASSERT_TRUE(st.interval.done);
@@ -108,7 +111,7 @@ TEST(DiagnosisFullTwins, ConcealedAdhesionIsNamedAndRecoveredOnTheFiveReplicateT
   ASSERT_TRUE(st.bed.done);
   EXPECT_EQ(st.bed.dof, 8);
   // the recordings' scatter against the test's runs: where the runs on fresh beds scatter more
-  // (the force at 0.7 mm on unloading, 1.6 against 2.4 mN, and three more at bed 501), that
+  // (the force at 0.7 mm on unloading, 1.6 against 2.5 mN, and four more at bed 501), that
   // feature's sigmas are widened from the test on
   ASSERT_TRUE(st.scatter.done);
   EXPECT_EQ(st.scatter.dof_runs, 8);
@@ -124,10 +127,10 @@ TEST(DiagnosisFullTwins, ConcealedAdhesionIsNamedAndRecoveredOnTheFiveReplicateT
   }
   EXPECT_TRUE(unloading_widened);
   // their profile along the least determined combination (mostly restitution at bed 501): the
-  // full runs on the same beds rise beyond the threshold below the point (Delta chi2 4.7
-  // against 2.21 at twice the Wald bound, 2026-12-24), so the data fix that combination from
-  // below; each parameter's interval holds its Wald interval, and restitution's along the
-  // profile, [0.624, 0.99], holds the truth's 0.7
+  // full runs on the same beds rise beyond the threshold below the point (chi2 27.4 at twice
+  // the Wald bound below, 14.7 at the point, threshold 3.5), so the data fix that combination
+  // from below; each parameter's interval holds its Wald interval, and restitution's along the
+  // profile, [0.546, 0.99], holds the truth's 0.7
   ASSERT_EQ(st.ridges.size(), 1u);
   const FullRidge& ridge = st.ridges.front();
   ASSERT_TRUE(ridge.done);
