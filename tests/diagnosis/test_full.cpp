@@ -256,10 +256,12 @@ TEST(DiagnosisFull, DiscrepancySurrogateMatchesValueAndSlopeAtTheCentre) {
     EXPECT_NEAR(se[i] - sc[i], re[i] - rc[i], 1e-12 * (1 + std::abs(re[i])));
 }
 
-TEST(DiagnosisFull, CompressionWithoutApproachKeepsAHeldSeedsPull) {
-  // A texture-analyser curve that starts at the trigger (no approach samples) and ends its
-  // withdrawal with the seed still holding soil (-6 mN): the tail is not taken as the zero, so
-  // the force after detachment stays -6 mN instead of being removed as an offset.
+namespace {
+
+/// A texture-analyser curve to 1 mm at 20 mm/s that starts at its trigger (no approach
+/// samples; the force there `trigger`) and ends its withdrawal with the seed still holding
+/// soil (-6 mN), read through a load cell `offset` off.
+Recording held_seed_compression(double trigger, double offset) {
   Recording r;
   r.kind = Kind::compression;
   r.file = "c.csv";
@@ -270,12 +272,22 @@ TEST(DiagnosisFull, CompressionWithoutApproachKeepsAHeldSeedsPull) {
   for (int i = 0; i <= 400; ++i) {
     const double t = i * 5e-4;
     const double d = t * v <= depth ? t * v : 2 * depth - t * v;
-    double f = d > 0 ? 0.3 * std::pow(d / depth, 1.5) : 0.0;
+    double f = d > 0 ? trigger + 0.3 * std::pow(d / depth, 1.5) : 0.0;
+    if (t * v <= depth && d == 0) f = trigger;
     if (t * v > depth && d < 0.5 * depth) f = -0.006;  // held on the way up and after
     r.time.push_back(t);
     r.displacement.push_back(d);
-    r.force.push_back(f);
+    r.force.push_back(f + offset);
   }
+  return r;
+}
+
+}  // namespace
+
+TEST(DiagnosisFull, CompressionWithoutApproachKeepsAHeldSeedsPull) {
+  // The tail is not taken as the zero, so the force after detachment stays -6 mN instead of
+  // being removed as an offset.
+  const Recording r = held_seed_compression(0.0, 0.0);
   RecordingSet set;
   set.name = "held";
   set.recordings = {r, r};
@@ -436,31 +448,14 @@ TEST(DiagnosisFull, FullTwinLandingTimesShareTheirScatter) {
 // simulated force at first touch, added to every simulated feature of the condition (and
 // nothing is done to a measured offset).
 TEST(DiagnosisFull, UnmeasuredLoadCellOffsetIsTakenFromTheTouch) {
-  // A texture-analyser curve that starts at its trigger (no approach samples: the load cell's
-  // zero is not measured), ends its withdrawal with the seed holding soil (-6 mN), and is read
-  // through a load cell 2 mN off. Its simulation is the same curve without the offset. The
-  // offset is read at first touch, recorded minus simulated, so the simulation's features come
-  // out as the recording's, the held seed's pull included (an offset profiled over the
-  // features, as before 2026-12-25, would have taken the pull for the zero).
-  Recording r;
-  r.kind = Kind::compression;
-  r.file = "c.csv";
-  r.trial = 1;
-  r.probe_speed_mm_s = 20;
-  r.max_depth_mm = 1.0;
-  const double v = 0.02, depth = 1e-3, trigger = 0.001, offset = 0.002;
-  for (int i = 0; i <= 400; ++i) {
-    const double t = i * 5e-4;
-    const double d = t * v <= depth ? t * v : 2 * depth - t * v;
-    double f = d > 0 ? trigger + 0.3 * std::pow(d / depth, 1.5) : 0.0;
-    if (t * v <= depth && d == 0) f = trigger;
-    if (t * v > depth && d < 0.5 * depth) f = -0.006;  // held on the way up and after
-    r.time.push_back(t);
-    r.displacement.push_back(d);
-    r.force.push_back(f);
-  }
-  Recording recorded = r;
-  for (double& f : recorded.force) f += offset;
+  // The held seed's curve (the load cell's zero not measured) read 2 mN off; its simulation is
+  // the same curve without the offset. The offset is read at first touch, recorded minus
+  // simulated, so the simulation's features come out as the recording's, the held seed's pull
+  // included (an offset profiled over the features, as before 2026-12-25, would have taken the
+  // pull for the zero).
+  const double trigger = 0.001, offset = 0.002;
+  const Recording r = held_seed_compression(trigger, 0.0);
+  const Recording recorded = held_seed_compression(trigger, offset);
   RecordingSet set;
   set.name = "offset";
   set.recordings = {recorded, recorded};

@@ -40,6 +40,13 @@ DiagnoseOptions quick() {
   return o;
 }
 
+/// The first round's accepted refit (null: none).
+const Refit* accepted_refit(const Diagnosis& d) {
+  for (const Refit& r : d.rounds.front().refits)
+    if (r.accepted) return &r;
+  return nullptr;
+}
+
 }  // namespace
 
 TEST(DiagnosisTwins, ConcealedAdhesionIsLocatedNamedAndRecovered) {
@@ -82,9 +89,7 @@ TEST(DiagnosisTwins, ConcealedAdhesionIsLocatedNamedAndRecovered) {
                           p.phase.find("rebound") != std::string::npos && p.flagged);
   EXPECT_TRUE(bounces);
   // held out: the accepted refit improves the held-out replicates, interval above zero
-  const Refit* accepted = nullptr;
-  for (const Refit& r : d.rounds.front().refits)
-    if (r.accepted) accepted = &r;
+  const Refit* accepted = accepted_refit(d);
   ASSERT_NE(accepted, nullptr);
   EXPECT_TRUE(accepted->holdout_available);
   EXPECT_GT(accepted->holdout_lo, 0.0);
@@ -262,9 +267,7 @@ TEST(DiagnosisTwins, AConditionHeldOutWholeTestsTheModelWhereItWasNotFitted) {
   ASSERT_FALSE(d.accepted.empty()) << d.verdict;
   EXPECT_EQ(d.accepted.front(), "normal_adhesion") << d.verdict;
   EXPECT_EQ(d.final_fit.n_holdout, static_cast<int>(alone.features.size()));
-  const Refit* accepted = nullptr;
-  for (const Refit& r : d.rounds.front().refits)
-    if (r.accepted) accepted = &r;
+  const Refit* accepted = accepted_refit(d);
   ASSERT_NE(accepted, nullptr);
   EXPECT_TRUE(accepted->holdout_available);
   EXPECT_GT(accepted->holdout_lo, 0.0);
