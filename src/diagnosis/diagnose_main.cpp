@@ -17,7 +17,8 @@ int main(int argc, char** argv) {
       "differ, name the missing physics from the catalogue (normal_adhesion, plasticity, "
       "rolling_resistance, tangential_stiffness, rate_dependent_damping, air_drag), refit with "
       "it, and test it (boundary-aware likelihood ratio, AICc/BIC with the effective n, held-out "
-      "replicates). Writes diagnosis.json, diagnosis.md and overlay PNGs; prints the verdict."};
+      "replicates or conditions). Writes diagnosis.json, diagnosis.md and overlay PNGs; prints the "
+      "verdict."};
   std::vector<std::string> recordings;
   std::string model_file, out = "diagnosis_out", holdout = "replicates";
   diag::DiagnoseOptions opt;
