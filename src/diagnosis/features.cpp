@@ -481,6 +481,10 @@ FeatureSet build_features(const RecordingSet& set_in, Holdout holdout,
     }
     it->second.push_back(&r);
   }
+  auto held_out = [&](const std::string& key) {
+    return std::find(held_out_conditions.begin(), held_out_conditions.end(), key) !=
+           held_out_conditions.end();
+  };
   {
     std::string labels;
     for (const auto& g : groups) labels += (labels.empty() ? "'" : ", '") + g.first + "'";
@@ -489,10 +493,8 @@ FeatureSet build_features(const RecordingSet& set_in, Holdout holdout,
         throw InputError(set.dir,
                          "held-out condition '" + h +
                              "' is not a condition of this set (its conditions: " + labels + ")");
-    if (!groups.empty() && std::all_of(groups.begin(), groups.end(), [&](const auto& g) {
-          return std::find(held_out_conditions.begin(), held_out_conditions.end(), g.first) !=
-                 held_out_conditions.end();
-        }))
+    if (!groups.empty() &&
+        std::all_of(groups.begin(), groups.end(), [&](const auto& g) { return held_out(g.first); }))
       throw InputError(set.dir, "every condition is held out (" + labels + "): nothing to fit");
   }
   // per feature of fs: the replicate values its scatter is estimated from (the fitted ones; a
@@ -502,8 +504,7 @@ FeatureSet build_features(const RecordingSet& set_in, Holdout holdout,
     Condition c;
     c.label = key;
     c.kind = recs.front()->kind;
-    c.held_out = std::find(held_out_conditions.begin(), held_out_conditions.end(), key) !=
-                 held_out_conditions.end();
+    c.held_out = held_out(key);
     if (c.held_out)
       fs.notes.push_back(key +
                          ": held out whole (no fit reads it; its features are compared as "

@@ -12,6 +12,14 @@ namespace seedsim::diag {
 
 namespace {
 
+/// The labels of the conditions held out whole (build_features' held_out_conditions).
+std::vector<std::string> held_out_labels(const FeatureSet& fs) {
+  std::vector<std::string> out;
+  for (const Condition& c : fs.conditions)
+    if (c.held_out) out.push_back(c.label);
+  return out;
+}
+
 /// The figure of a ridge profile: ridge.png, or profile_<parameter>.png.
 std::string ridge_png(const FullRidge& r) {
   return r.parameter.empty() ? "ridge.png" : "profile_" + r.parameter + ".png";
@@ -100,9 +108,7 @@ nlohmann::json to_json(const Diagnosis& d) {
   j["located_mismatches"] = nlohmann::json::array();
   for (const PhaseStat& p : d.rounds.front().phases)
     if (p.flagged) j["located_mismatches"].push_back(phases_json({p})[0]);
-  j["held_out_conditions"] = nlohmann::json::array();
-  for (const Condition& c : d.features.conditions)
-    if (c.held_out) j["held_out_conditions"].push_back(c.label);
+  j["held_out_conditions"] = held_out_labels(d.features);
   j["baseline"] = fit_json(d.rounds.front().base);
   j["final"] = fit_json(d.final_fit);
   j["final_phases"] = phases_json(d.final_phases);
@@ -810,14 +816,11 @@ void write_report(const Diagnosis& d, const std::filesystem::path& dir) {
     << f3(f.chi2_holdout) << " (" << f.n_holdout << ") |\n| held-out: rms residual (sigma) | "
     << f3(b.n_holdout ? std::sqrt(b.chi2_holdout / b.n_holdout) : 0) << " | "
     << f3(f.n_holdout ? std::sqrt(f.chi2_holdout / f.n_holdout) : 0) << " |\n";
-  {
-    std::string whole;
-    for (const Condition& c : d.features.conditions)
-      if (c.held_out) whole += (whole.empty() ? "" : ", ") + c.label;
-    if (!whole.empty())
-      m << "\nHeld out whole (every replicate; no fit reads them): " << whole
-        << "; the held-out features are theirs and those of any held-out replicates of the "
-           "other conditions.\n";
+  if (const std::vector<std::string> whole = held_out_labels(d.features); !whole.empty()) {
+    m << "\nHeld out whole (every replicate; no fit reads them): ";
+    for (std::size_t i = 0; i < whole.size(); ++i) m << (i ? ", " : "") << whole[i];
+    m << "; the held-out features are theirs and those of any held-out replicates of the other "
+         "conditions.\n";
   }
   if (d.full.done) {
     const FullCheck& c = d.full;
