@@ -129,16 +129,24 @@ double proc_status_mb(const std::string& field) {
   return 0.0;
 }
 
+/// How a case finds its contacts: the WorldConfig switches the cases differ by.
+struct Path {
+  bool bullet_narrowphase = false;  ///< (a)
+  bool partial_rebuild = true;      ///< false: (b0)
+  bool tree_refit = true;           ///< false: (b1)
+  bool drift_staleness = true;      ///< false: (b2)
+};
+
 Figures run_case(const SettleCase& c, ContactMode mode, long steps, const std::string& name,
-                 double skin, int threads, bool stages, bool bullet_narrowphase,
-                 bool partial_rebuild, bool tree_refit) {
+                 double skin, int threads, bool stages, const Path& path) {
   const double rss0 = proc_status_mb("VmRSS");
   WorldConfig cfg = settle_config(c, mode);
   cfg.skin = skin;
   cfg.threads = threads;
-  cfg.bullet_narrowphase = bullet_narrowphase;
-  cfg.partial_rebuild = partial_rebuild;
-  cfg.tree_refit = tree_refit;
+  cfg.bullet_narrowphase = path.bullet_narrowphase;
+  cfg.partial_rebuild = path.partial_rebuild;
+  cfg.tree_refit = path.tree_refit;
+  cfg.drift_staleness = path.drift_staleness;
   cfg.profile_stages = stages && mode == ContactMode::dem;
   World w(cfg);
   build_settle_case(w, c);
@@ -431,6 +439,7 @@ int main(int argc, char** argv) {
   std::string work_dir = (std::filesystem::temp_directory_path() / "seedsim_bench").string();
   bool skip_bullet = false, skip_per_step = false, skip_liggghts = false, skip_threads = false;
   bool eepa = true, stages = false, whole_rebuilds = false, leaf_moves = false;
+  bool fastest_sphere = false;
   double skin = 0.4;
   double rolling_friction = SettleCase{}.rolling_friction;
   std::string rolling_model = "constant_torque";
@@ -474,6 +483,10 @@ int main(int argc, char** argv) {
                "also run (b1): the skin path with each whole rebuild moving every leaf of Bullet's "
                "AABB tree that left its volume, as btDbvtBroadphase does, instead of refitting the "
                "tree (WorldConfig::tree_refit), the baseline of the refit in the same run");
+  app.add_flag("--fastest-sphere", fastest_sphere,
+               "also run (b2): the skin path asking Bullet again once any sphere has moved half "
+               "the skin, without the drift criterion (WorldConfig::drift_staleness), the "
+               "baseline of that criterion in the same run");
   app.add_flag("--stages", stages,
                "time each stage of the step on each thread and print the microseconds per step "
                "(costs a clock read per stage)");
@@ -517,21 +530,24 @@ int main(int argc, char** argv) {
           c.rolling_friction, law::to_string(c.rolling));
       std::vector<Figures> all;
       auto dem = [&](ContactMode mode, long n, const std::string& name, double sk, int threads,
-                     const SettleCase& sc, bool narrowphase = false, bool partial = true,
-                     bool refit = true) {
-        all.push_back(in_child(name, [&] {
-          return run_case(sc, mode, n, name, sk, threads, stages, narrowphase, partial, refit);
-        }));
+                     const SettleCase& sc, const Path& path = {}) {
+        all.push_back(
+            in_child(name, [&] { return run_case(sc, mode, n, name, sk, threads, stages, path); }));
       };
       if (!skip_per_step) {
-        dem(ContactMode::dem, per_step_steps, "(a) naive: Bullet narrowphase", 0.0, 1, c, true);
+        dem(ContactMode::dem, per_step_steps, "(a) naive: Bullet narrowphase", 0.0, 1, c,
+            {.bullet_narrowphase = true});
         dem(ContactMode::dem, per_step_steps, "(a') per-step broadphase", 0.0, 1, c);
       }
       if (whole_rebuilds)
-        dem(ContactMode::dem, steps, "(b0) skin path, whole rebuilds", skin, 1, c, false, false);
+        dem(ContactMode::dem, steps, "(b0) skin path, whole rebuilds", skin, 1, c,
+            {.partial_rebuild = false});
       if (leaf_moves)
-        dem(ContactMode::dem, steps, "(b1) skin path, leaves moved", skin, 1, c, false, true,
-            false);
+        dem(ContactMode::dem, steps, "(b1) skin path, leaves moved", skin, 1, c,
+            {.tree_refit = false});
+      if (fastest_sphere)
+        dem(ContactMode::dem, steps, "(b2) skin path, fastest sphere", skin, 1, c,
+            {.drift_staleness = false});
       dem(ContactMode::dem, steps, "(b) skin path, 1 thread", skin, 1, c);
       if (cores > 1 && !skip_threads) {
         dem(ContactMode::dem, steps, "(c) skin path, " + std::to_string(cores) + " threads", skin,

@@ -323,6 +323,7 @@ void World::finish_rebuild() {
   if (born_since_order_ * 8 > active_keys_.size()) order_history_pool();
   candidates_valid_ = skin_length_ > 0.0;
   ++rebuilds_;
+  prepare_drift();
   if (partial_) {
     ++partial_rebuilds_;
     refreshed_bodies_ += static_cast<std::int64_t>(refresh_bodies_.size());
@@ -431,7 +432,139 @@ World::Staleness World::candidates_stale(int team_size) const {
     const double moved = (now.position - then.position).norm() + angle * reach;
     if (moved * moved > limit2) return Staleness::all;
   }
-  return worst > limit2 ? Staleness::bodies : Staleness::fresh;
+  if (worst <= limit2) return Staleness::fresh;
+  return drift_active_ && drift_keeps_list(team_size) ? Staleness::fresh : Staleness::bodies;
+}
+
+bool World::clear_of_unlisted_walls(std::size_t s) const {
+  const double r = sphere_radius_[s];
+  const double tol = 1e-9 * skin_length_;
+  for (std::size_t w = 0; w < walls_.size(); ++w) {
+    if ((wall_listed_[s] >> w) & 1u) continue;
+    const WallDef& def = walls_[w];
+    if (def.kind == WallKind::mesh) return false;  // its distance is not worth it here
+    const WallFrame& f = wall_frames_[w];
+    const Vec3 local = f.rotation.transpose() * (sphere_pos_[s] - f.position);
+    if (!(closest_on_analytic_wall(def, local).distance - r > tol)) return false;
+  }
+  return true;
+}
+
+bool World::drift_keeps_list(int team_size) const {
+  // (3) The spheres that moved past their clearance: none touches a wall it is not listed
+  // against, at the walls' frames of this step.
+  for (int t = 0; t < team_size; ++t)
+    for (const std::uint32_t s : wall_check_[static_cast<std::size_t>(t)])
+      if (!clear_of_unlisted_walls(s)) return false;
+  // An unlisted pair was at least r_a + r_b + skin apart at the list, so it touches now only
+  // if their displacements differ by more than the skin. (1) Pairs in the same or
+  // neighbouring slabs: the box of the displacements of both slabs bounds the difference.
+  // (2) Pairs two or more slabs apart: they cannot touch while the spheres of the lower slab
+  // are all a diameter below those of the upper one.
+  const double skin2 = skin_length_ * skin_length_;
+  const double tol = 1e-9 * skin_length_;
+  const double inf = std::numeric_limits<double>::infinity();
+  double below = -inf;     // the highest sphere now of the slabs k <= m - 2
+  double prev_top = -inf;  // of slab m - 1
+  SlabBox prev{Vec3::Constant(inf), Vec3::Constant(-inf), inf, -inf};
+  for (std::size_t m = 0; m < slab_count_; ++m) {
+    SlabBox box{Vec3::Constant(inf), Vec3::Constant(-inf), inf, -inf};
+    for (int t = 0; t < team_size; ++t) {  // min and max are exact: any order gives the same
+      const SlabBox& b = slab_boxes_[static_cast<std::size_t>(t)][m];
+      box.lo = box.lo.cwiseMin(b.lo);
+      box.hi = box.hi.cwiseMax(b.hi);
+      box.zlo = std::min(box.zlo, b.zlo);
+      box.zhi = std::max(box.zhi, b.zhi);
+    }
+    if (box.zlo <= box.zhi) {
+      const Vec3 lo = box.lo.cwiseMin(prev.lo), hi = box.hi.cwiseMax(prev.hi);
+      if (!((hi - lo).squaredNorm() < skin2)) return false;
+      if (!(below < box.zlo - slab_reach_ - tol)) return false;
+    }
+    below = std::max(below, prev_top);
+    prev_top = box.zhi;
+    prev = box;
+  }
+  return true;
+}
+
+void World::prepare_drift() {
+  drift_ready_ = false;
+  const std::size_t ns = sphere_pos_.size(), nw = walls_.size();
+  if (!config_.drift_staleness || !candidates_valid_ || nw > 32) return;
+  const bool whole = !partial_ || sphere_slab_.size() != ns;
+  const double inf = std::numeric_limits<double>::infinity();
+  if (whole) {
+    sphere_slab_.assign(ns, 0);
+    wall_safe2_.assign(ns, 0.0);
+    wall_listed_.assign(ns, 0);
+    double z0 = inf, z1 = -inf, r_max = 0.0;
+    for (std::size_t s = 0; s < ns; ++s) {
+      z0 = std::min(z0, build_sphere_pos_[s].z());
+      z1 = std::max(z1, build_sphere_pos_[s].z());
+      r_max = std::max(r_max, sphere_radius_[s]);
+    }
+    if (ns == 0) z0 = z1 = 0.0;
+    // Slabs a diameter and two skins thick, so that most pairs that can touch are in
+    // neighbouring ones; at most one per 16 spheres, so that the check stays cheap.
+    slab_reach_ = 2.0 * r_max;
+    slab_z0_ = z0;
+    slab_h_ = slab_reach_ + 2.0 * skin_length_;
+    const std::size_t cap = std::max<std::size_t>(1, ns / 16);
+    const double span = (z1 - z0) / slab_h_;
+    slab_count_ = span + 1.0 < static_cast<double>(cap) ? static_cast<std::size_t>(span) + 1 : cap;
+    if (slab_count_ == cap && cap > 1 && span >= static_cast<double>(cap - 1))
+      slab_h_ = (z1 - z0) / static_cast<double>(cap - 1);
+    if (cap == 1) slab_h_ = inf;
+  }
+  const auto affected = [&](std::size_t s) {
+    return whole || refresh_flag_[static_cast<std::size_t>(sphere_body_[s])] != 0;
+  };
+  const auto slab_of = [&](double z) -> std::uint32_t {
+    if (!(slab_h_ < inf)) return 0;
+    const double k = std::floor((z - slab_z0_) / slab_h_);  // a refreshed sphere may be out
+    if (!(k > 0.0)) return 0;
+    return static_cast<std::uint32_t>(std::min(k, static_cast<double>(slab_count_ - 1)));
+  };
+  // A body that neither forces nor moves has no contact physics with a wall: as if listed.
+  for (std::size_t s = 0; s < ns; ++s)
+    if (affected(s)) {
+      sphere_slab_[s] = slab_of(build_sphere_pos_[s].z());
+      wall_listed_[s] = is_free(static_cast<std::size_t>(sphere_body_[s])) ? 0u : ~0u;
+    }
+  for (const Candidate& c : candidates_)
+    if (c.key.is_wall() && affected(c.sphere_a)) wall_listed_[c.sphere_a] |= 1u << c.key.wall();
+  // The clearance of each sphere from the walls it is not listed against, at the list: no
+  // sphere that has moved less than that (less half the skin a moving wall may have moved)
+  // touches one. A mesh counts from its bounding box. Half the skin is always safe.
+  bool moving = false;
+  for (const WallDef& def : walls_) moving = moving || !def.motion.empty();
+  const double slack = (moving ? 0.5 : 0.0) * skin_length_ + 1e-9 * skin_length_;
+  const double limit2 = 0.25 * skin_length_ * skin_length_;
+  std::vector<Eigen::Matrix3d> to_local(nw);
+  std::vector<Vec3> mesh_lo(nw, Vec3::Constant(inf)), mesh_hi(nw, Vec3::Constant(-inf));
+  for (std::size_t w = 0; w < nw; ++w) {
+    to_local[w] = build_wall_pose_[w].orientation.toRotationMatrix().transpose();
+    for (const Vec3& v : walls_[w].vertices) {
+      mesh_lo[w] = mesh_lo[w].cwiseMin(v);
+      mesh_hi[w] = mesh_hi[w].cwiseMax(v);
+    }
+  }
+  for (std::size_t s = 0; s < ns; ++s) {
+    if (!affected(s)) continue;
+    double clear = inf;
+    for (std::size_t w = 0; w < nw; ++w) {
+      if ((wall_listed_[s] >> w) & 1u) continue;
+      const Vec3 local = to_local[w] * (build_sphere_pos_[s] - build_wall_pose_[w].position);
+      const double d = walls_[w].kind == WallKind::mesh
+                           ? (local - local.cwiseMax(mesh_lo[w]).cwiseMin(mesh_hi[w])).norm()
+                           : closest_on_analytic_wall(walls_[w], local).distance;
+      clear = std::min(clear, d - sphere_radius_[s]);
+    }
+    const double safe = clear - slack;
+    wall_safe2_[s] = std::max(limit2, safe > 0.0 ? safe * safe : 0.0);
+  }
+  drift_ready_ = true;
 }
 
 RawContact World::wall_contact(std::size_t s, std::size_t w, const SurfacePoint& sp,
@@ -693,10 +826,18 @@ void World::advance(bool integrate) {
   update_wall_frames();
   extents_.resize(static_cast<std::size_t>(team_max));
   moved_by_thread_.resize(static_cast<std::size_t>(team_max));
+  slab_boxes_.resize(static_cast<std::size_t>(team_max));
+  wall_check_.resize(static_cast<std::size_t>(team_max));
   // A body is refreshed by a partial rebuild once it has moved a quarter of the skin.
   const double refresh2 = 0.0625 * skin_length_ * skin_length_;
   const double t_mid = std::max(0.0, time_ - 0.5 * h);
   const bool list_valid = candidates_valid_;
+  // The drift criterion's boxes are gathered only once the fastest sphere is near half the
+  // skin (0.4 of it at the last step): until then the list is fresh by the fastest sphere, and
+  // a step that passes it without them asks Bullet again, as without the criterion.
+  const bool drift = list_valid && drift_ready_ && last_worst_ > 0.16 * skin_length_ * skin_length_;
+  drift_active_ = drift;
+  const std::int64_t rebuilds_before = rebuilds_;
   std::size_t nc = 0;
   const std::ptrdiff_t nbs = static_cast<std::ptrdiff_t>(nbody);
   const bool prof = config_.profile_stages;
@@ -740,6 +881,13 @@ void World::advance(bool integrate) {
     ext.hi = -ext.lo;
     std::vector<std::uint32_t>& moved = moved_by_thread_[static_cast<std::size_t>(tid)];
     moved.clear();
+    std::vector<SlabBox>& boxes = slab_boxes_[static_cast<std::size_t>(tid)];
+    std::vector<std::uint32_t>& wall_check = wall_check_[static_cast<std::size_t>(tid)];
+    if (drift) {
+      const Vec3 inf = Vec3::Constant(std::numeric_limits<double>::infinity());
+      boxes.assign(slab_count_, SlabBox{inf, -inf, inf[0], -inf[0]});
+      wall_check.clear();
+    }
 #ifdef SEEDSIM_OPENMP
 #pragma omp for schedule(static) nowait
 #endif
@@ -752,7 +900,19 @@ void World::advance(bool integrate) {
       double body_worst = 0.0;
       for (std::size_t s = sphere_begin_[b]; s < sphere_begin_[b + 1]; ++s) {
         const Vec3& p = sphere_pos_[s];
-        if (list_valid) body_worst = std::max(body_worst, (p - build_sphere_pos_[s]).squaredNorm());
+        if (list_valid) {
+          const Vec3 d = p - build_sphere_pos_[s];
+          const double d2 = d.squaredNorm();
+          body_worst = std::max(body_worst, d2);
+          if (drift) {
+            SlabBox& box = boxes[sphere_slab_[s]];
+            box.lo = box.lo.cwiseMin(d);
+            box.hi = box.hi.cwiseMax(d);
+            box.zlo = std::min(box.zlo, p.z());
+            box.zhi = std::max(box.zhi, p.z());
+            if (d2 > wall_safe2_[s]) wall_check.push_back(static_cast<std::uint32_t>(s));
+          }
+        }
         ext.lo = ext.lo.cwiseMin(p);
         ext.hi = ext.hi.cwiseMax(p);
       }
@@ -977,6 +1137,10 @@ void World::advance(bool integrate) {
   }
   contact_count_ = nc;
   records_stale_ = true;
+  last_worst_ = 0.0;  // since the list the step ends with was built
+  if (rebuilds_ == rebuilds_before)
+    for (int t = 0; t < team_max; ++t)
+      last_worst_ = std::max(last_worst_, extents_[static_cast<std::size_t>(t)].worst);
   block_cost_.swap(block_cost_next_);
   split_bodies(team_max);
   active_keys_.swap(next_keys_);

@@ -101,6 +101,18 @@ struct WorldConfig {
   /// refresh is not due at once; more than a quarter of the bodies, or a moving wall that has
   /// moved half the skin, give a whole rebuild. The same contacts and forces either way.
   bool partial_rebuild = true;
+  /// With a skin: keep the list while the spheres' displacements since it was asked for
+  /// cannot have brought an unlisted pair into touch, even after some sphere has moved half
+  /// the skin. The spheres are put in horizontal slabs (by their positions at the list) and
+  /// the list is kept while (1) within every two neighbouring slabs the box of the
+  /// displacements has a diagonal below the skin (no two neighbours closed by more than the
+  /// skin), (2) the spheres of every slab are all a diameter above those of the slabs two or
+  /// more below it, and (3) no sphere that moved farther than its clearance from the walls it
+  /// was not listed against touches one now. A bed that settles or falls as a whole moves
+  /// far with little relative motion: the list is then asked for less often. The boxes are
+  /// gathered only once the fastest sphere nears half the skin. The same contacts and forces
+  /// either way. false: the fastest sphere decides (half the skin).
+  bool drift_staleness = true;
   /// The naive use of Bullet, kept as the baseline of benchmarks and of the equivalence test:
   /// with skin 0, Bullet's own narrowphase (its dispatcher, collision algorithms and contact
   /// manifolds, compound against compound child by child) runs on every overlapping body pair
@@ -443,6 +455,15 @@ class World {
   std::size_t begin_rebuild(int team_size, Staleness why);
   void finish_rebuild();
   Staleness candidates_stale(int team_size) const;
+  /// WorldConfig::drift_staleness: the slabs, clearances and listed walls of the spheres at
+  /// the list just built (every sphere, or a partial rebuild's refreshed bodies'), on the
+  /// thread that finishes the rebuild.
+  void prepare_drift();
+  /// Whether the list is still valid by the drift criterion, from this step's slab boxes and
+  /// the spheres that moved past their wall clearance (every thread reaches the same verdict).
+  bool drift_keeps_list(int team_size) const;
+  /// Sphere s touches none of the walls it was not listed against, at their current frames.
+  bool clear_of_unlisted_walls(std::size_t s) const;
   /// Candidates from reports sorted by key, appended to `out` (their triangles to
   /// candidate_tris_).
   void append_candidates(const std::vector<CandidateReport>& reports, std::vector<Candidate>& out);
@@ -503,6 +524,25 @@ class World {
   std::int64_t partial_rebuilds_ = 0;
   std::int64_t refreshed_bodies_ = 0;
   std::vector<WallFrame> wall_frames_;
+  // The drift criterion (WorldConfig::drift_staleness). Per thread of the team: the box of
+  // the displacements since the list of the spheres of each slab, and the spheres that moved
+  // past their wall clearance. Per sphere: its slab, the squared displacement below which no
+  // unlisted wall can be touched, and the walls it is listed against (a bit each).
+  struct SlabBox {
+    Vec3 lo, hi;      ///< of the displacements (unit: m)
+    double zlo, zhi;  ///< of the heights now (unit: m)
+  };
+  std::vector<std::vector<SlabBox>> slab_boxes_;
+  std::vector<std::vector<std::uint32_t>> wall_check_;
+  std::vector<std::uint32_t> sphere_slab_;
+  std::vector<double> wall_safe2_;
+  std::vector<std::uint32_t> wall_listed_;
+  double slab_z0_ = 0.0, slab_h_ = 0.0;  ///< bottom and thickness of the slabs (unit: m)
+  double slab_reach_ = 0.0;              ///< the largest sphere diameter (unit: m)
+  std::size_t slab_count_ = 0;
+  bool drift_ready_ = false;
+  bool drift_active_ = false;  ///< this step gathers the boxes
+  double last_worst_ = 0.0;    ///< the last step's largest squared displacement (unit: m^2)
   double candidate_margin_ = 0.0;
   double skin_length_ = 0.0;
   int threads_ = 1;

@@ -14,7 +14,8 @@ namespace {
 
 /// Spheres and 6-sphere clumps falling into a box with a mesh ramp and a lifting cylinder.
 std::unique_ptr<World> mixed_world(double skin, int threads, bool bullet_narrowphase = false,
-                                   bool partial_rebuild = true, bool tree_refit = true) {
+                                   bool partial_rebuild = true, bool tree_refit = true,
+                                   bool drift_staleness = true) {
   WorldConfig cfg;
   cfg.dt = 1e-5;
   cfg.skin = skin;
@@ -22,6 +23,7 @@ std::unique_ptr<World> mixed_world(double skin, int threads, bool bullet_narrowp
   cfg.bullet_narrowphase = bullet_narrowphase;
   cfg.partial_rebuild = partial_rebuild;
   cfg.tree_refit = tree_refit;
+  cfg.drift_staleness = drift_staleness;
   auto w = std::make_unique<World>(cfg);
   const int soil = w->add_type("soil", material(1e7, 0.3, 2600));
   const int seed = w->add_type("seed", material(2e7, 0.3, 1400));
@@ -194,6 +196,114 @@ TEST(NeighbourList, TreeRefitGivesTheSameContactsAndState) {
     EXPECT_EQ(moved->tree_builds(), 0);
     EXPECT_GE(refit->tree_builds(), 1);  // at least once, when the world was built
   }
+}
+
+TEST(NeighbourList, DriftCriterionGivesTheSameContactsAndState) {
+  // Keeping the list while the spheres' relative displacements allow it, against asking
+  // Bullet again once any sphere has moved half the skin: the same contacts step for step and
+  // the same state bit for bit, among clumps, spheres, a plane, a mesh ramp and a lifting
+  // cylinder, on one thread and two.
+  auto fastest = mixed_world(0.4, 1, false, true, true, false);
+  auto drift = mixed_world(0.4, 1);
+  auto drift2 = mixed_world(0.4, 2);
+  for (int k = 0; k < 6000; ++k) {
+    fastest->step();
+    drift->step();
+    drift2->step();
+    ASSERT_EQ(fastest->contact_count(), drift->contact_count()) << "step " << k;
+    ASSERT_EQ(fastest->contact_count(), drift2->contact_count()) << "step " << k;
+    if (k % 200 == 199) {
+      ASSERT_EQ(fastest->state_hash(), drift->state_hash()) << "step " << k;
+      ASSERT_EQ(fastest->state_hash(), drift2->state_hash()) << "step " << k;
+    }
+  }
+  EXPECT_EQ(fastest->energy().balance(), drift->energy().balance());
+  std::printf("6000 steps: %lld rebuilds by the fastest sphere, %lld with the drift criterion\n",
+              static_cast<long long>(fastest->candidate_rebuilds()),
+              static_cast<long long>(drift->candidate_rebuilds()));
+  EXPECT_EQ(drift->candidate_rebuilds(), drift2->candidate_rebuilds());
+  EXPECT_LE(drift->candidate_rebuilds(), fastest->candidate_rebuilds());
+}
+
+TEST(NeighbourList, ABlockMovingAsAWholeKeepsItsListUntilItMeetsTheFloor) {
+  // A 5 x 5 x 5 block of spheres 0.15 mm apart (within the skin, 0.2 mm) flies without
+  // gravity at 0.5 m/s down and 0.1 m/s across onto a plane 2.5 mm below it: 5 um a step,
+  // so the fastest sphere passes half the skin every 20 steps. Moving as a whole, no unlisted
+  // pair closes and the list is kept until the first sphere touches the floor; from there on
+  // the same contacts, step for step, as the per-step path.
+  auto block = [](double skin, bool drift) {
+    WorldConfig cfg;
+    cfg.dt = 1e-5;
+    cfg.gravity = Vec3::Zero();
+    cfg.skin = skin;
+    cfg.drift_staleness = drift;
+    auto w = std::make_unique<World>(cfg);
+    const int soil = w->add_type("soil", material(1e7, 0.3, 2600));
+    const int wall = w->add_type("wall", material(1e8, 0.3, 7800));
+    law::Interaction p;
+    p.restitution = 0.5;
+    p.static_friction = 0.5;
+    w->set_interaction(soil, soil, p);
+    w->set_interaction(soil, wall, p);
+    w->add_wall(make_plane("floor", wall, Vec3::Zero(), Vec3::UnitZ()));
+    const double r = 0.5e-3, pitch = 2 * r + 0.15e-3;
+    for (int i = 0; i < 125; ++i) {
+      BodyDef b = sphere_body(r, 2600, soil,
+                              Vec3((i % 5) * pitch, (i / 5 % 5) * pitch, 3e-3 + (i / 25) * pitch));
+      b.velocity = Vec3(0.1, 0, -0.5);
+      w->add_body(b);
+    }
+    w->initialize();
+    return w;
+  };
+  auto per_step = block(0.0, false);
+  auto fastest = block(0.4, false);
+  auto drift = block(0.4, true);
+  int first_touch = -1;
+  std::int64_t fastest_before = 0, drift_before = 0;
+  for (int k = 0; k < 800; ++k) {
+    per_step->step();
+    fastest->step();
+    drift->step();
+    ASSERT_EQ(per_step->contact_count(), drift->contact_count()) << "step " << k;
+    ASSERT_EQ(per_step->contact_count(), fastest->contact_count()) << "step " << k;
+    bool wall = false;
+    for (std::size_t i = 0; i < drift->contact_count(); ++i)
+      wall |= drift->contact_key(i).is_wall();
+    if (wall && first_touch < 0) {
+      first_touch = k;
+      fastest_before = fastest->candidate_rebuilds();
+      drift_before = drift->candidate_rebuilds();
+    }
+  }
+  EXPECT_EQ(per_step->state_hash(), drift->state_hash());
+  std::printf("first touch at step %d; rebuilds until then %lld (fastest sphere), %lld (drift)\n",
+              first_touch, static_cast<long long>(fastest_before),
+              static_cast<long long>(drift_before));
+  // 2.5 mm at 5 um a step.
+  EXPECT_NEAR(first_touch, 500, 2);
+  // The list of the start, and the one that finds the floor.
+  EXPECT_EQ(drift_before, 2);
+  EXPECT_GE(fastest_before, 24);
+}
+
+TEST(NeighbourList, DriftCriterionAsksLessOftenOnASettlingBed) {
+  // settle-1k: the same state, fewer lists.
+  SettleCase c;
+  auto run = [&](bool drift) {
+    WorldConfig cfg = settle_config(c, ContactMode::dem);
+    cfg.drift_staleness = drift;
+    auto w = std::make_unique<World>(cfg);
+    build_settle_case(*w, c);
+    w->initialize();
+    w->run(6000);
+    return std::make_pair(w->state_hash(), w->candidate_rebuilds());
+  };
+  const auto fastest = run(false), drift = run(true);
+  std::printf("settle-1k, 6000 steps: %lld rebuilds by the fastest sphere, %lld with drift\n",
+              static_cast<long long>(fastest.second), static_cast<long long>(drift.second));
+  EXPECT_EQ(fastest.first, drift.first);
+  EXPECT_LT(drift.second, fastest.second);
 }
 
 TEST(NeighbourList, BulletNarrowphaseNeedsZeroSkin) {
