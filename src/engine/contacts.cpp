@@ -456,34 +456,66 @@ bool World::drift_keeps_list(int team_size) const {
   for (int t = 0; t < team_size; ++t)
     for (const std::uint32_t s : wall_check_[static_cast<std::size_t>(t)])
       if (!clear_of_unlisted_walls(s)) return false;
+  const double inf = std::numeric_limits<double>::infinity();
+  const CellBox none{Vec3::Constant(inf), Vec3::Constant(-inf), Vec3::Constant(inf),
+                     Vec3::Constant(-inf)};
+  static thread_local std::vector<CellBox> cells;  // the team's boxes, merged
+  cells.assign(cell_count_, none);
+  for (int t = 0; t < team_size; ++t) {  // min and max are exact: any order gives the same
+    const std::vector<CellBox>& mine = cell_boxes_[static_cast<std::size_t>(t)];
+    for (std::size_t c = 0; c < cell_count_; ++c) {
+      cells[c].lo = cells[c].lo.cwiseMin(mine[c].lo);
+      cells[c].hi = cells[c].hi.cwiseMax(mine[c].hi);
+      cells[c].now_lo = cells[c].now_lo.cwiseMin(mine[c].now_lo);
+      cells[c].now_hi = cells[c].now_hi.cwiseMax(mine[c].now_hi);
+    }
+  }
   // An unlisted pair was at least r_a + r_b + skin apart at the list, so it touches now only
   // if their displacements differ by more than the skin. (1) Pairs in the same or
-  // neighbouring slabs: the box of the displacements of both slabs bounds the difference.
-  // (2) Pairs two or more slabs apart: they cannot touch while the spheres of the lower slab
-  // are all a diameter below those of the upper one.
+  // neighbouring cells (the 26 around): the box of the displacements of both cells bounds the
+  // difference.
   const double skin2 = skin_length_ * skin_length_;
+  const std::size_t nx = cell_dims_[0], ny = cell_dims_[1], nz = cell_dims_[2];
+  for (std::size_t iz = 0; iz < nz; ++iz)
+    for (std::size_t iy = 0; iy < ny; ++iy)
+      for (std::size_t ix = 0; ix < nx; ++ix) {
+        const CellBox& a = cells[(iz * ny + iy) * nx + ix];
+        if (!(a.now_lo.x() <= a.now_hi.x())) continue;  // empty
+        if (!((a.hi - a.lo).squaredNorm() < skin2)) return false;
+        // The 13 neighbours after it in (z, y, x) order: each neighbouring pair once.
+        for (int dz = 0; dz <= 1; ++dz)
+          for (int dy = dz == 0 ? 0 : -1; dy <= 1; ++dy)
+            for (int dx = dz == 0 && dy == 0 ? 1 : -1; dx <= 1; ++dx) {
+              const std::size_t jx = ix + static_cast<std::size_t>(dx);
+              const std::size_t jy = iy + static_cast<std::size_t>(dy);
+              const std::size_t jz = iz + static_cast<std::size_t>(dz);
+              if (jx >= nx || jy >= ny || jz >= nz) continue;  // wraps below 0 too
+              const CellBox& b = cells[(jz * ny + jy) * nx + jx];
+              if (!(b.now_lo.x() <= b.now_hi.x())) continue;
+              const Vec3 lo = a.lo.cwiseMin(b.lo), hi = a.hi.cwiseMax(b.hi);
+              if (!((hi - lo).squaredNorm() < skin2)) return false;
+            }
+      }
+  // (2) Pairs two or more cells apart along some axis: they cannot touch while, along that
+  // axis, the spheres of every layer of cells lie a diameter beyond those of the layers two
+  // or more before it.
   const double tol = 1e-9 * skin_length_;
-  const double inf = std::numeric_limits<double>::infinity();
-  double below = -inf;     // the highest sphere now of the slabs k <= m - 2
-  double prev_top = -inf;  // of slab m - 1
-  SlabBox prev{Vec3::Constant(inf), Vec3::Constant(-inf), inf, -inf};
-  for (std::size_t m = 0; m < slab_count_; ++m) {
-    SlabBox box{Vec3::Constant(inf), Vec3::Constant(-inf), inf, -inf};
-    for (int t = 0; t < team_size; ++t) {  // min and max are exact: any order gives the same
-      const SlabBox& b = slab_boxes_[static_cast<std::size_t>(t)][m];
-      box.lo = box.lo.cwiseMin(b.lo);
-      box.hi = box.hi.cwiseMax(b.hi);
-      box.zlo = std::min(box.zlo, b.zlo);
-      box.zhi = std::max(box.zhi, b.zhi);
+  static thread_local std::vector<double> lo, hi;
+  for (int axis = 0; axis < 3; ++axis) {
+    const std::size_t n = cell_dims_[static_cast<std::size_t>(axis)];
+    if (n < 3) continue;
+    lo.assign(n, inf);
+    hi.assign(n, -inf);
+    for (std::size_t c = 0; c < cell_count_; ++c) {
+      const std::size_t k = axis == 0 ? c % nx : axis == 1 ? c / nx % ny : c / (nx * ny);
+      lo[k] = std::min(lo[k], cells[c].now_lo[axis]);
+      hi[k] = std::max(hi[k], cells[c].now_hi[axis]);
     }
-    if (box.zlo <= box.zhi) {
-      const Vec3 lo = box.lo.cwiseMin(prev.lo), hi = box.hi.cwiseMax(prev.hi);
-      if (!((hi - lo).squaredNorm() < skin2)) return false;
-      if (!(below < box.zlo - slab_reach_ - tol)) return false;
+    double below = -inf;  // the farthest sphere of the layers k <= m - 2
+    for (std::size_t m = 2; m < n; ++m) {
+      below = std::max(below, hi[m - 2]);
+      if (lo[m] <= hi[m] && !(below < lo[m] - drift_reach_ - tol)) return false;
     }
-    below = std::max(below, prev_top);
-    prev_top = box.zhi;
-    prev = box;
   }
   return true;
 }
@@ -492,44 +524,63 @@ void World::prepare_drift() {
   drift_ready_ = false;
   const std::size_t ns = sphere_pos_.size(), nw = walls_.size();
   if (!config_.drift_staleness || !candidates_valid_ || nw > 32) return;
-  const bool whole = !partial_ || sphere_slab_.size() != ns;
+  const bool whole = !partial_ || sphere_cell_.size() != ns;
   const double inf = std::numeric_limits<double>::infinity();
   if (whole) {
-    sphere_slab_.assign(ns, 0);
+    sphere_cell_.assign(ns, 0);
     wall_safe2_.assign(ns, 0.0);
     wall_listed_.assign(ns, 0);
-    double z0 = inf, z1 = -inf, r_max = 0.0;
+    Vec3 lo = Vec3::Constant(inf), hi = -lo;
+    double r_max = 0.0;
     for (std::size_t s = 0; s < ns; ++s) {
-      z0 = std::min(z0, build_sphere_pos_[s].z());
-      z1 = std::max(z1, build_sphere_pos_[s].z());
+      lo = lo.cwiseMin(build_sphere_pos_[s]);
+      hi = hi.cwiseMax(build_sphere_pos_[s]);
       r_max = std::max(r_max, sphere_radius_[s]);
     }
-    if (ns == 0) z0 = z1 = 0.0;
-    // Slabs a diameter and two skins thick, so that most pairs that can touch are in
-    // neighbouring ones; at most one per 16 spheres, so that the check stays cheap.
-    slab_reach_ = 2.0 * r_max;
-    slab_z0_ = z0;
-    slab_h_ = slab_reach_ + 2.0 * skin_length_;
-    const std::size_t cap = std::max<std::size_t>(1, ns / 16);
-    const double span = (z1 - z0) / slab_h_;
-    slab_count_ = span + 1.0 < static_cast<double>(cap) ? static_cast<std::size_t>(span) + 1 : cap;
-    if (slab_count_ == cap && cap > 1 && span >= static_cast<double>(cap - 1))
-      slab_h_ = (z1 - z0) / static_cast<double>(cap - 1);
-    if (cap == 1) slab_h_ = inf;
+    if (ns == 0) lo = hi = Vec3::Zero();
+    // Cells a diameter and two skins high, so that most pairs that can touch are in
+    // neighbouring ones, and at least that wide; at most one layer per 16 spheres and one cell
+    // per 32 (or 8 layers and 64 cells), so that the check stays cheap.
+    drift_reach_ = 2.0 * r_max;
+    cell_origin_ = lo;
+    const double c = drift_reach_ + 2.0 * skin_length_;
+    const auto layers = [&](double span, std::size_t cap) {
+      const double k = span / c;
+      return k + 1.0 < static_cast<double>(cap) ? static_cast<std::size_t>(k) + 1 : cap;
+    };
+    const std::size_t nz = layers(hi.z() - lo.z(), std::max<std::size_t>(8, ns / 16));
+    const std::size_t per_layer = std::max<std::size_t>(1, std::max<std::size_t>(64, ns / 32) / nz);
+    const std::size_t side = std::max<std::size_t>(
+        1, static_cast<std::size_t>(std::sqrt(static_cast<double>(per_layer))));
+    cell_dims_ = {layers(hi.x() - lo.x(), side), layers(hi.y() - lo.y(), side), nz};
+    for (int a = 0; a < 3; ++a) {
+      const std::size_t n = cell_dims_[static_cast<std::size_t>(a)];
+      const double span = hi[a] - lo[a];
+      // n layers of c cover the span, or n - 1 wider ones reach its far end.
+      cell_size_[a] = n < 2                                     ? inf
+                      : span / c + 1.0 < static_cast<double>(n) ? c
+                                                                : span / static_cast<double>(n - 1);
+    }
+    cell_count_ = cell_dims_[0] * cell_dims_[1] * cell_dims_[2];
   }
   const auto affected = [&](std::size_t s) {
     return whole || refresh_flag_[static_cast<std::size_t>(sphere_body_[s])] != 0;
   };
-  const auto slab_of = [&](double z) -> std::uint32_t {
-    if (!(slab_h_ < inf)) return 0;
-    const double k = std::floor((z - slab_z0_) / slab_h_);  // a refreshed sphere may be out
-    if (!(k > 0.0)) return 0;
-    return static_cast<std::uint32_t>(std::min(k, static_cast<double>(slab_count_ - 1)));
+  const auto cell_of = [&](const Vec3& p) -> std::uint32_t {
+    std::size_t index[3];
+    for (int a = 0; a < 3; ++a) {
+      const std::size_t n = cell_dims_[static_cast<std::size_t>(a)];
+      // A refreshed sphere may lie outside: any cell would do, the nearest is best.
+      const double k = std::floor((p[a] - cell_origin_[a]) / cell_size_[a]);
+      index[a] = !(k > 0.0) ? 0 : static_cast<std::size_t>(std::min(k, static_cast<double>(n - 1)));
+    }
+    return static_cast<std::uint32_t>((index[2] * cell_dims_[1] + index[1]) * cell_dims_[0] +
+                                      index[0]);
   };
   // A body that neither forces nor moves has no contact physics with a wall: as if listed.
   for (std::size_t s = 0; s < ns; ++s)
     if (affected(s)) {
-      sphere_slab_[s] = slab_of(build_sphere_pos_[s].z());
+      sphere_cell_[s] = cell_of(build_sphere_pos_[s]);
       wall_listed_[s] = is_free(static_cast<std::size_t>(sphere_body_[s])) ? 0u : ~0u;
     }
   for (const Candidate& c : candidates_)
@@ -826,16 +877,19 @@ void World::advance(bool integrate) {
   update_wall_frames();
   extents_.resize(static_cast<std::size_t>(team_max));
   moved_by_thread_.resize(static_cast<std::size_t>(team_max));
-  slab_boxes_.resize(static_cast<std::size_t>(team_max));
+  cell_boxes_.resize(static_cast<std::size_t>(team_max));
   wall_check_.resize(static_cast<std::size_t>(team_max));
   // A body is refreshed by a partial rebuild once it has moved a quarter of the skin.
   const double refresh2 = 0.0625 * skin_length_ * skin_length_;
   const double t_mid = std::max(0.0, time_ - 0.5 * h);
   const bool list_valid = candidates_valid_;
   // The drift criterion's boxes are gathered only once the fastest sphere is near half the
-  // skin (0.4 of it at the last step): until then the list is fresh by the fastest sphere, and
-  // a step that passes it without them asks Bullet again, as without the criterion.
-  const bool drift = list_valid && drift_ready_ && last_worst_ > 0.16 * skin_length_ * skin_length_;
+  // skin (0.4 of it at the last step), and only while an eighth of the bodies or more have
+  // moved a quarter of it: until then the list is fresh by the fastest sphere, or the few
+  // bodies that moved are cheaply asked for alone (a partial rebuild), and a step that passes
+  // half the skin without the boxes asks Bullet again, as without the criterion.
+  const bool drift = list_valid && drift_ready_ &&
+                     last_worst_ > 0.16 * skin_length_ * skin_length_ && last_moved_ * 8 >= nbody;
   drift_active_ = drift;
   const std::int64_t rebuilds_before = rebuilds_;
   std::size_t nc = 0;
@@ -881,11 +935,11 @@ void World::advance(bool integrate) {
     ext.hi = -ext.lo;
     std::vector<std::uint32_t>& moved = moved_by_thread_[static_cast<std::size_t>(tid)];
     moved.clear();
-    std::vector<SlabBox>& boxes = slab_boxes_[static_cast<std::size_t>(tid)];
+    std::vector<CellBox>& boxes = cell_boxes_[static_cast<std::size_t>(tid)];
     std::vector<std::uint32_t>& wall_check = wall_check_[static_cast<std::size_t>(tid)];
     if (drift) {
       const Vec3 inf = Vec3::Constant(std::numeric_limits<double>::infinity());
-      boxes.assign(slab_count_, SlabBox{inf, -inf, inf[0], -inf[0]});
+      boxes.assign(cell_count_, CellBox{inf, -inf, inf, -inf});
       wall_check.clear();
     }
 #ifdef SEEDSIM_OPENMP
@@ -905,11 +959,11 @@ void World::advance(bool integrate) {
           const double d2 = d.squaredNorm();
           body_worst = std::max(body_worst, d2);
           if (drift) {
-            SlabBox& box = boxes[sphere_slab_[s]];
+            CellBox& box = boxes[sphere_cell_[s]];
             box.lo = box.lo.cwiseMin(d);
             box.hi = box.hi.cwiseMax(d);
-            box.zlo = std::min(box.zlo, p.z());
-            box.zhi = std::max(box.zhi, p.z());
+            box.now_lo = box.now_lo.cwiseMin(p);
+            box.now_hi = box.now_hi.cwiseMax(p);
             if (d2 > wall_safe2_[s]) wall_check.push_back(static_cast<std::uint32_t>(s));
           }
         }
@@ -1138,9 +1192,12 @@ void World::advance(bool integrate) {
   contact_count_ = nc;
   records_stale_ = true;
   last_worst_ = 0.0;  // since the list the step ends with was built
+  last_moved_ = 0;
   if (rebuilds_ == rebuilds_before)
-    for (int t = 0; t < team_max; ++t)
+    for (int t = 0; t < team_max; ++t) {
       last_worst_ = std::max(last_worst_, extents_[static_cast<std::size_t>(t)].worst);
+      last_moved_ += moved_by_thread_[static_cast<std::size_t>(t)].size();
+    }
   block_cost_.swap(block_cost_next_);
   split_bodies(team_max);
   active_keys_.swap(next_keys_);

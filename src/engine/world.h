@@ -103,15 +103,17 @@ struct WorldConfig {
   bool partial_rebuild = true;
   /// With a skin: keep the list while the spheres' displacements since it was asked for
   /// cannot have brought an unlisted pair into touch, even after some sphere has moved half
-  /// the skin. The spheres are put in horizontal slabs (by their positions at the list) and
-  /// the list is kept while (1) within every two neighbouring slabs the box of the
-  /// displacements has a diagonal below the skin (no two neighbours closed by more than the
-  /// skin), (2) the spheres of every slab are all a diameter above those of the slabs two or
-  /// more below it, and (3) no sphere that moved farther than its clearance from the walls it
-  /// was not listed against touches one now. A bed that settles or falls as a whole moves
-  /// far with little relative motion: the list is then asked for less often. The boxes are
-  /// gathered only once the fastest sphere nears half the skin. The same contacts and forces
-  /// either way. false: the fastest sphere decides (half the skin).
+  /// the skin. The spheres are put in cells by their positions at the list (a diameter and
+  /// two skins high, wider across) and the list is kept while (1) for every cell and every
+  /// two neighbouring cells the box of the displacements has a diagonal below the skin (no
+  /// two spheres there closed by the skin), (2) along each axis, the spheres of every layer
+  /// of cells lie a diameter beyond those of the layers two or more before it, and (3) no
+  /// sphere that moved farther than its clearance from the walls it was not listed against
+  /// touches one now. A bed that settles or falls as a whole moves far with little relative
+  /// motion: the list is then asked for less often. The boxes are gathered only once the
+  /// fastest sphere nears half the skin while an eighth of the bodies have moved a quarter of
+  /// it (fewer are asked for alone, cheaply). The same contacts and forces either way.
+  /// false: the fastest sphere decides (half the skin).
   bool drift_staleness = true;
   /// The naive use of Bullet, kept as the baseline of benchmarks and of the equivalence test:
   /// with skin 0, Bullet's own narrowphase (its dispatcher, collision algorithms and contact
@@ -455,11 +457,11 @@ class World {
   std::size_t begin_rebuild(int team_size, Staleness why);
   void finish_rebuild();
   Staleness candidates_stale(int team_size) const;
-  /// WorldConfig::drift_staleness: the slabs, clearances and listed walls of the spheres at
+  /// WorldConfig::drift_staleness: the cells, clearances and listed walls of the spheres at
   /// the list just built (every sphere, or a partial rebuild's refreshed bodies'), on the
   /// thread that finishes the rebuild.
   void prepare_drift();
-  /// Whether the list is still valid by the drift criterion, from this step's slab boxes and
+  /// Whether the list is still valid by the drift criterion, from this step's cell boxes and
   /// the spheres that moved past their wall clearance (every thread reaches the same verdict).
   bool drift_keeps_list(int team_size) const;
   /// Sphere s touches none of the walls it was not listed against, at their current frames.
@@ -524,25 +526,28 @@ class World {
   std::int64_t partial_rebuilds_ = 0;
   std::int64_t refreshed_bodies_ = 0;
   std::vector<WallFrame> wall_frames_;
-  // The drift criterion (WorldConfig::drift_staleness). Per thread of the team: the box of
-  // the displacements since the list of the spheres of each slab, and the spheres that moved
-  // past their wall clearance. Per sphere: its slab, the squared displacement below which no
-  // unlisted wall can be touched, and the walls it is listed against (a bit each).
-  struct SlabBox {
-    Vec3 lo, hi;      ///< of the displacements (unit: m)
-    double zlo, zhi;  ///< of the heights now (unit: m)
+  // The drift criterion (WorldConfig::drift_staleness). Per thread of the team: for the
+  // spheres of each cell, the box of their displacements since the list and of their
+  // positions now, and the spheres that moved past their wall clearance. Per sphere: its cell
+  // (by its position at the list), the squared displacement below which no unlisted wall can
+  // be touched, and the walls it is listed against (a bit each).
+  struct CellBox {
+    Vec3 lo, hi;          ///< of the displacements (unit: m)
+    Vec3 now_lo, now_hi;  ///< of the positions now (unit: m)
   };
-  std::vector<std::vector<SlabBox>> slab_boxes_;
+  std::vector<std::vector<CellBox>> cell_boxes_;
   std::vector<std::vector<std::uint32_t>> wall_check_;
-  std::vector<std::uint32_t> sphere_slab_;
+  std::vector<std::uint32_t> sphere_cell_;
   std::vector<double> wall_safe2_;
   std::vector<std::uint32_t> wall_listed_;
-  double slab_z0_ = 0.0, slab_h_ = 0.0;  ///< bottom and thickness of the slabs (unit: m)
-  double slab_reach_ = 0.0;              ///< the largest sphere diameter (unit: m)
-  std::size_t slab_count_ = 0;
+  Vec3 cell_origin_{0, 0, 0}, cell_size_{0, 0, 0};  ///< (unit: m)
+  std::array<std::size_t, 3> cell_dims_{1, 1, 1};
+  std::size_t cell_count_ = 0;
+  double drift_reach_ = 0.0;  ///< the largest sphere diameter (unit: m)
   bool drift_ready_ = false;
-  bool drift_active_ = false;  ///< this step gathers the boxes
-  double last_worst_ = 0.0;    ///< the last step's largest squared displacement (unit: m^2)
+  bool drift_active_ = false;   ///< this step gathers the boxes
+  double last_worst_ = 0.0;     ///< the last step's largest squared displacement (unit: m^2)
+  std::size_t last_moved_ = 0;  ///< bodies past a quarter of the skin at the last step
   double candidate_margin_ = 0.0;
   double skin_length_ = 0.0;
   int threads_ = 1;

@@ -287,6 +287,65 @@ TEST(NeighbourList, ABlockMovingAsAWholeKeepsItsListUntilItMeetsTheFloor) {
   EXPECT_GE(fastest_before, 24);
 }
 
+TEST(NeighbourList, TwoBlocksFlyingHeadOnAreFoundAtTheirFirstTouch) {
+  // Two 4 x 4 x 4 blocks, 20 mm apart along x, fly at each other at 0.5 m/s each, without
+  // gravity or walls. Each keeps its list as a whole, and the pairs between them are many
+  // cells apart: what finds their first touch is the check that the layers of cells two or
+  // more apart still lie a diameter apart along x. The same contacts as the per-step path,
+  // step for step.
+  auto blocks = [](double skin, bool drift) {
+    WorldConfig cfg;
+    cfg.dt = 1e-5;
+    cfg.gravity = Vec3::Zero();
+    cfg.skin = skin;
+    cfg.drift_staleness = drift;
+    auto w = std::make_unique<World>(cfg);
+    const int soil = w->add_type("soil", material(1e7, 0.3, 2600));
+    law::Interaction p;
+    p.restitution = 0.5;
+    p.static_friction = 0.5;
+    w->set_interaction(soil, soil, p);
+    const double r = 0.5e-3, pitch = 2 * r + 0.15e-3, span = 3 * pitch + 2 * r;
+    for (int side = 0; side < 2; ++side)
+      for (int i = 0; i < 64; ++i) {
+        const Vec3 x((i % 4) * pitch + side * (span + 20e-3), (i / 4 % 4) * pitch,
+                     (i / 16) * pitch);
+        BodyDef b = sphere_body(r, 2600, soil, x);
+        b.velocity = Vec3(side == 0 ? 0.5 : -0.5, 0, 0);
+        w->add_body(b);
+      }
+    w->initialize();
+    return w;
+  };
+  auto per_step = blocks(0.0, false);
+  auto fastest = blocks(0.4, false);
+  auto drift = blocks(0.4, true);
+  const std::size_t own = drift->contact_count();  // none: the blocks' spheres do not touch
+  int first_touch = -1;
+  std::int64_t fastest_before = 0, drift_before = 0;
+  for (int k = 0; k < 2300; ++k) {
+    per_step->step();
+    fastest->step();
+    drift->step();
+    ASSERT_EQ(per_step->contact_count(), drift->contact_count()) << "step " << k;
+    ASSERT_EQ(per_step->contact_count(), fastest->contact_count()) << "step " << k;
+    if (drift->contact_count() > own && first_touch < 0) {
+      first_touch = k;
+      fastest_before = fastest->candidate_rebuilds();
+      drift_before = drift->candidate_rebuilds();
+    }
+  }
+  EXPECT_EQ(per_step->state_hash(), drift->state_hash());
+  std::printf("first touch at step %d; rebuilds until then %lld (fastest sphere), %lld (drift)\n",
+              first_touch, static_cast<long long>(fastest_before),
+              static_cast<long long>(drift_before));
+  EXPECT_EQ(own, 0u);
+  // 20 mm closed at 10 um a step.
+  EXPECT_NEAR(first_touch, 2000, 2);
+  EXPECT_EQ(drift_before, 2);
+  EXPECT_GE(fastest_before, 90);
+}
+
 TEST(NeighbourList, DriftCriterionAsksLessOftenOnASettlingBed) {
   // settle-1k: the same state, fewer lists.
   SettleCase c;
