@@ -3,6 +3,7 @@
 // contacts and forces step for step, so the same state bit for bit.
 #include <gtest/gtest.h>
 
+#include <functional>
 #include <random>
 
 #include "common/error.h"
@@ -225,6 +226,52 @@ TEST(NeighbourList, DriftCriterionGivesTheSameContactsAndState) {
   EXPECT_LE(drift->candidate_rebuilds(), fastest->candidate_rebuilds());
 }
 
+/// A world without gravity for spheres in flight: types soil (0) and wall (1).
+std::unique_ptr<World> weightless_world(double skin, bool drift) {
+  WorldConfig cfg;
+  cfg.dt = 1e-5;
+  cfg.gravity = Vec3::Zero();
+  cfg.skin = skin;
+  cfg.drift_staleness = drift;
+  auto w = std::make_unique<World>(cfg);
+  const int soil = w->add_type("soil", material(1e7, 0.3, 2600));
+  const int wall = w->add_type("wall", material(1e8, 0.3, 7800));
+  law::Interaction p;
+  p.restitution = 0.5;
+  p.static_friction = 0.5;
+  w->set_interaction(soil, soil, p);
+  w->set_interaction(soil, wall, p);
+  return w;
+}
+
+struct FirstTouch {
+  int step = -1;
+  std::int64_t fastest_lists = 0, drift_lists = 0;  ///< asked for until then
+};
+
+/// Steps the per-step path, the fastest-sphere rule and the drift criterion side by side with
+/// the same contacts every step: the first step `touched` holds and the lists asked for by then.
+FirstTouch side_by_side(World& per_step, World& fastest, World& drift, int steps,
+                        const std::function<bool(const World&)>& touched) {
+  FirstTouch t;
+  for (int k = 0; k < steps; ++k) {
+    per_step.step();
+    fastest.step();
+    drift.step();
+    EXPECT_EQ(per_step.contact_count(), drift.contact_count()) << "step " << k;
+    EXPECT_EQ(per_step.contact_count(), fastest.contact_count()) << "step " << k;
+    if (per_step.contact_count() != drift.contact_count()) break;
+    if (t.step < 0 && touched(drift)) {
+      t = {k, fastest.candidate_rebuilds(), drift.candidate_rebuilds()};
+    }
+  }
+  EXPECT_EQ(per_step.state_hash(), drift.state_hash());
+  std::printf("first touch at step %d; lists until then %lld (fastest sphere), %lld (drift)\n",
+              t.step, static_cast<long long>(t.fastest_lists),
+              static_cast<long long>(t.drift_lists));
+  return t;
+}
+
 TEST(NeighbourList, ABlockMovingAsAWholeKeepsItsListUntilItMeetsTheFloor) {
   // A 5 x 5 x 5 block of spheres 0.15 mm apart (within the skin, 0.2 mm) flies without
   // gravity at 0.5 m/s down and 0.1 m/s across onto a plane 2.5 mm below it: 5 um a step,
@@ -232,23 +279,11 @@ TEST(NeighbourList, ABlockMovingAsAWholeKeepsItsListUntilItMeetsTheFloor) {
   // pair closes and the list is kept until the first sphere touches the floor; from there on
   // the same contacts, step for step, as the per-step path.
   auto block = [](double skin, bool drift) {
-    WorldConfig cfg;
-    cfg.dt = 1e-5;
-    cfg.gravity = Vec3::Zero();
-    cfg.skin = skin;
-    cfg.drift_staleness = drift;
-    auto w = std::make_unique<World>(cfg);
-    const int soil = w->add_type("soil", material(1e7, 0.3, 2600));
-    const int wall = w->add_type("wall", material(1e8, 0.3, 7800));
-    law::Interaction p;
-    p.restitution = 0.5;
-    p.static_friction = 0.5;
-    w->set_interaction(soil, soil, p);
-    w->set_interaction(soil, wall, p);
-    w->add_wall(make_plane("floor", wall, Vec3::Zero(), Vec3::UnitZ()));
+    auto w = weightless_world(skin, drift);
+    w->add_wall(make_plane("floor", 1, Vec3::Zero(), Vec3::UnitZ()));
     const double r = 0.5e-3, pitch = 2 * r + 0.15e-3;
     for (int i = 0; i < 125; ++i) {
-      BodyDef b = sphere_body(r, 2600, soil,
+      BodyDef b = sphere_body(r, 2600, 0,
                               Vec3((i % 5) * pitch, (i / 5 % 5) * pitch, 3e-3 + (i / 25) * pitch));
       b.velocity = Vec3(0.1, 0, -0.5);
       w->add_body(b);
@@ -256,35 +291,16 @@ TEST(NeighbourList, ABlockMovingAsAWholeKeepsItsListUntilItMeetsTheFloor) {
     w->initialize();
     return w;
   };
-  auto per_step = block(0.0, false);
-  auto fastest = block(0.4, false);
-  auto drift = block(0.4, true);
-  int first_touch = -1;
-  std::int64_t fastest_before = 0, drift_before = 0;
-  for (int k = 0; k < 800; ++k) {
-    per_step->step();
-    fastest->step();
-    drift->step();
-    ASSERT_EQ(per_step->contact_count(), drift->contact_count()) << "step " << k;
-    ASSERT_EQ(per_step->contact_count(), fastest->contact_count()) << "step " << k;
-    bool wall = false;
-    for (std::size_t i = 0; i < drift->contact_count(); ++i)
-      wall |= drift->contact_key(i).is_wall();
-    if (wall && first_touch < 0) {
-      first_touch = k;
-      fastest_before = fastest->candidate_rebuilds();
-      drift_before = drift->candidate_rebuilds();
-    }
-  }
-  EXPECT_EQ(per_step->state_hash(), drift->state_hash());
-  std::printf("first touch at step %d; rebuilds until then %lld (fastest sphere), %lld (drift)\n",
-              first_touch, static_cast<long long>(fastest_before),
-              static_cast<long long>(drift_before));
-  // 2.5 mm at 5 um a step.
-  EXPECT_NEAR(first_touch, 500, 2);
+  const FirstTouch t = side_by_side(*block(0.0, false), *block(0.4, false), *block(0.4, true), 800,
+                                    [](const World& w) {
+                                      for (std::size_t i = 0; i < w.contact_count(); ++i)
+                                        if (w.contact_key(i).is_wall()) return true;
+                                      return false;
+                                    });
+  EXPECT_NEAR(t.step, 500, 2);  // 2.5 mm at 5 um a step
   // The list of the start, and the one that finds the floor.
-  EXPECT_EQ(drift_before, 2);
-  EXPECT_GE(fastest_before, 24);
+  EXPECT_EQ(t.drift_lists, 2);
+  EXPECT_GE(t.fastest_lists, 24);
 }
 
 TEST(NeighbourList, TwoBlocksFlyingHeadOnAreFoundAtTheirFirstTouch) {
@@ -294,56 +310,25 @@ TEST(NeighbourList, TwoBlocksFlyingHeadOnAreFoundAtTheirFirstTouch) {
   // more apart still lie a diameter apart along x. The same contacts as the per-step path,
   // step for step.
   auto blocks = [](double skin, bool drift) {
-    WorldConfig cfg;
-    cfg.dt = 1e-5;
-    cfg.gravity = Vec3::Zero();
-    cfg.skin = skin;
-    cfg.drift_staleness = drift;
-    auto w = std::make_unique<World>(cfg);
-    const int soil = w->add_type("soil", material(1e7, 0.3, 2600));
-    law::Interaction p;
-    p.restitution = 0.5;
-    p.static_friction = 0.5;
-    w->set_interaction(soil, soil, p);
+    auto w = weightless_world(skin, drift);
     const double r = 0.5e-3, pitch = 2 * r + 0.15e-3, span = 3 * pitch + 2 * r;
     for (int side = 0; side < 2; ++side)
       for (int i = 0; i < 64; ++i) {
         const Vec3 x((i % 4) * pitch + side * (span + 20e-3), (i / 4 % 4) * pitch,
                      (i / 16) * pitch);
-        BodyDef b = sphere_body(r, 2600, soil, x);
+        BodyDef b = sphere_body(r, 2600, 0, x);
         b.velocity = Vec3(side == 0 ? 0.5 : -0.5, 0, 0);
         w->add_body(b);
       }
     w->initialize();
     return w;
   };
-  auto per_step = blocks(0.0, false);
-  auto fastest = blocks(0.4, false);
-  auto drift = blocks(0.4, true);
-  const std::size_t own = drift->contact_count();  // none: the blocks' spheres do not touch
-  int first_touch = -1;
-  std::int64_t fastest_before = 0, drift_before = 0;
-  for (int k = 0; k < 2300; ++k) {
-    per_step->step();
-    fastest->step();
-    drift->step();
-    ASSERT_EQ(per_step->contact_count(), drift->contact_count()) << "step " << k;
-    ASSERT_EQ(per_step->contact_count(), fastest->contact_count()) << "step " << k;
-    if (drift->contact_count() > own && first_touch < 0) {
-      first_touch = k;
-      fastest_before = fastest->candidate_rebuilds();
-      drift_before = drift->candidate_rebuilds();
-    }
-  }
-  EXPECT_EQ(per_step->state_hash(), drift->state_hash());
-  std::printf("first touch at step %d; rebuilds until then %lld (fastest sphere), %lld (drift)\n",
-              first_touch, static_cast<long long>(fastest_before),
-              static_cast<long long>(drift_before));
-  EXPECT_EQ(own, 0u);
-  // 20 mm closed at 10 um a step.
-  EXPECT_NEAR(first_touch, 2000, 2);
-  EXPECT_EQ(drift_before, 2);
-  EXPECT_GE(fastest_before, 90);
+  // The blocks' own spheres do not touch: the first contact is between the blocks.
+  const FirstTouch t = side_by_side(*blocks(0.0, false), *blocks(0.4, false), *blocks(0.4, true),
+                                    2300, [](const World& w) { return w.contact_count() > 0; });
+  EXPECT_NEAR(t.step, 2000, 2);  // 20 mm closed at 10 um a step
+  EXPECT_EQ(t.drift_lists, 2);
+  EXPECT_GE(t.fastest_lists, 90);
 }
 
 TEST(NeighbourList, DriftCriterionAsksLessOftenOnASettlingBed) {
