@@ -457,10 +457,8 @@ bool World::drift_keeps_list(int team_size) const {
     for (const std::uint32_t s : wall_check_[static_cast<std::size_t>(t)])
       if (!clear_of_unlisted_walls(s)) return false;
   const double inf = std::numeric_limits<double>::infinity();
-  const CellBox none{Vec3::Constant(inf), Vec3::Constant(-inf), Vec3::Constant(inf),
-                     Vec3::Constant(-inf)};
   static thread_local std::vector<CellBox> cells;  // the team's boxes, merged
-  cells.assign(cell_count_, none);
+  cells.assign(cell_count_, CellBox::empty());
   for (int t = 0; t < team_size; ++t) {  // min and max are exact: any order gives the same
     const std::vector<CellBox>& mine = cell_boxes_[static_cast<std::size_t>(t)];
     for (std::size_t c = 0; c < cell_count_; ++c) {
@@ -479,7 +477,7 @@ bool World::drift_keeps_list(int team_size) const {
   for (std::size_t iz = 0; iz < nz; ++iz)
     for (std::size_t iy = 0; iy < ny; ++iy)
       for (std::size_t ix = 0; ix < nx; ++ix) {
-        const CellBox& a = cells[(iz * ny + iy) * nx + ix];
+        const CellBox& a = cells[cell_index(ix, iy, iz)];
         if (!(a.now_lo.x() <= a.now_hi.x())) continue;  // empty
         if (!((a.hi - a.lo).squaredNorm() < skin2)) return false;
         // The 13 neighbours after it in (z, y, x) order: each neighbouring pair once.
@@ -490,7 +488,7 @@ bool World::drift_keeps_list(int team_size) const {
               const std::size_t jy = iy + static_cast<std::size_t>(dy);
               const std::size_t jz = iz + static_cast<std::size_t>(dz);
               if (jx >= nx || jy >= ny || jz >= nz) continue;  // wraps below 0 too
-              const CellBox& b = cells[(jz * ny + jy) * nx + jx];
+              const CellBox& b = cells[cell_index(jx, jy, jz)];
               if (!(b.now_lo.x() <= b.now_hi.x())) continue;
               const Vec3 lo = a.lo.cwiseMin(b.lo), hi = a.hi.cwiseMax(b.hi);
               if (!((hi - lo).squaredNorm() < skin2)) return false;
@@ -563,10 +561,7 @@ void World::prepare_drift() {
     }
     cell_count_ = cell_dims_[0] * cell_dims_[1] * cell_dims_[2];
   }
-  const auto affected = [&](std::size_t s) {
-    return whole || refresh_flag_[static_cast<std::size_t>(sphere_body_[s])] != 0;
-  };
-  const auto cell_of = [&](const Vec3& p) -> std::uint32_t {
+  const auto cell_of = [&](const Vec3& p) {
     std::size_t index[3];
     for (int a = 0; a < 3; ++a) {
       const std::size_t n = cell_dims_[static_cast<std::size_t>(a)];
@@ -574,17 +569,8 @@ void World::prepare_drift() {
       const double k = std::floor((p[a] - cell_origin_[a]) / cell_size_[a]);
       index[a] = !(k > 0.0) ? 0 : static_cast<std::size_t>(std::min(k, static_cast<double>(n - 1)));
     }
-    return static_cast<std::uint32_t>((index[2] * cell_dims_[1] + index[1]) * cell_dims_[0] +
-                                      index[0]);
+    return static_cast<std::uint32_t>(cell_index(index[0], index[1], index[2]));
   };
-  // A body that neither forces nor moves has no contact physics with a wall: as if listed.
-  for (std::size_t s = 0; s < ns; ++s)
-    if (affected(s)) {
-      sphere_cell_[s] = cell_of(build_sphere_pos_[s]);
-      wall_listed_[s] = is_free(static_cast<std::size_t>(sphere_body_[s])) ? 0u : ~0u;
-    }
-  for (const Candidate& c : candidates_)
-    if (c.key.is_wall() && affected(c.sphere_a)) wall_listed_[c.sphere_a] |= 1u << c.key.wall();
   // The clearance of each sphere from the walls it is not listed against, at the list: no
   // sphere that has moved less than that (less half the skin a moving wall may have moved)
   // touches one. A mesh counts from its bounding box. Half the skin is always safe.
@@ -601,19 +587,38 @@ void World::prepare_drift() {
       mesh_hi[w] = mesh_hi[w].cwiseMax(v);
     }
   }
-  for (std::size_t s = 0; s < ns; ++s) {
-    if (!affected(s)) continue;
-    double clear = inf;
-    for (std::size_t w = 0; w < nw; ++w) {
-      if ((wall_listed_[s] >> w) & 1u) continue;
-      const Vec3 local = to_local[w] * (build_sphere_pos_[s] - build_wall_pose_[w].position);
-      const double d = walls_[w].kind == WallKind::mesh
-                           ? (local - local.cwiseMax(mesh_lo[w]).cwiseMin(mesh_hi[w])).norm()
-                           : closest_on_analytic_wall(walls_[w], local).distance;
-      clear = std::min(clear, d - sphere_radius_[s]);
+  // Every body at a whole rebuild, the refreshed ones at a partial one: their spheres' cells,
+  // the walls they are listed against (their wall candidates are theirs as body a) and
+  // clearances. A body that neither forces nor moves has no contact physics with a wall: as
+  // if listed against every one.
+  const auto prepare_body = [&](std::size_t b) {
+    const std::size_t s0 = sphere_begin_[b], s1 = sphere_begin_[b + 1];
+    for (std::size_t s = s0; s < s1; ++s) {
+      sphere_cell_[s] = cell_of(build_sphere_pos_[s]);
+      wall_listed_[s] = is_free(b) ? 0u : ~0u;
     }
-    const double safe = clear - slack;
-    wall_safe2_[s] = std::max(limit2, safe > 0.0 ? safe * safe : 0.0);
+    for (std::size_t k = cand_a_begin_[b]; k < cand_a_begin_[b + 1]; ++k) {
+      const Candidate& c = candidates_[k];
+      if (c.key.is_wall()) wall_listed_[c.sphere_a] |= 1u << c.key.wall();
+    }
+    for (std::size_t s = s0; s < s1; ++s) {
+      double clear = inf;
+      for (std::size_t w = 0; w < nw; ++w) {
+        if ((wall_listed_[s] >> w) & 1u) continue;
+        const Vec3 local = to_local[w] * (build_sphere_pos_[s] - build_wall_pose_[w].position);
+        const double d = walls_[w].kind == WallKind::mesh
+                             ? (local - local.cwiseMax(mesh_lo[w]).cwiseMin(mesh_hi[w])).norm()
+                             : closest_on_analytic_wall(walls_[w], local).distance;
+        clear = std::min(clear, d - sphere_radius_[s]);
+      }
+      const double safe = clear - slack;
+      wall_safe2_[s] = std::max(limit2, safe > 0.0 ? safe * safe : 0.0);
+    }
+  };
+  if (whole) {
+    for (std::size_t b = 0; b < x_.size(); ++b) prepare_body(b);
+  } else {
+    for (const std::uint32_t b : refresh_bodies_) prepare_body(b);
   }
   drift_ready_ = true;
 }
@@ -938,8 +943,7 @@ void World::advance(bool integrate) {
     std::vector<CellBox>& boxes = cell_boxes_[static_cast<std::size_t>(tid)];
     std::vector<std::uint32_t>& wall_check = wall_check_[static_cast<std::size_t>(tid)];
     if (drift) {
-      const Vec3 inf = Vec3::Constant(std::numeric_limits<double>::infinity());
-      boxes.assign(cell_count_, CellBox{inf, -inf, inf, -inf});
+      boxes.assign(cell_count_, CellBox::empty());
       wall_check.clear();
     }
 #ifdef SEEDSIM_OPENMP

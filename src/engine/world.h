@@ -17,6 +17,7 @@
 #include <array>
 #include <cstdint>
 #include <filesystem>
+#include <limits>
 #include <memory>
 #include <string>
 #include <vector>
@@ -534,7 +535,14 @@ class World {
   struct CellBox {
     Vec3 lo, hi;          ///< of the displacements (unit: m)
     Vec3 now_lo, now_hi;  ///< of the positions now (unit: m)
+    static CellBox empty() {
+      const Vec3 inf = Vec3::Constant(std::numeric_limits<double>::infinity());
+      return {inf, -inf, inf, -inf};
+    }
   };
+  std::size_t cell_index(std::size_t ix, std::size_t iy, std::size_t iz) const {
+    return (iz * cell_dims_[1] + iy) * cell_dims_[0] + ix;
+  }
   std::vector<std::vector<CellBox>> cell_boxes_;
   std::vector<std::vector<std::uint32_t>> wall_check_;
   std::vector<std::uint32_t> sphere_cell_;
